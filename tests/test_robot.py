@@ -402,6 +402,34 @@ def test_sensor_model_delays_and_biases_the_fsrs():
     assert ideal.apply(raw) is raw
 
 
+def test_sensor_model_reports_the_bias_it_really_applied():
+    """Inside the FSR hull the applied shift is the configured bias; a CoP pushed past the hull
+    is clipped to it, and the reported shift is what the biased forces show (independently:
+    the CoP of the output forces minus the CoP of the input forces)."""
+    bias_l, bias_r = (0.004, -0.002), (0.03, 0.0)  # the right one pushes past the hull's toe
+    cfg = SensorConfig(
+        profile="realistic", fsr_delay_samples=0, fsr_noise_std=0.0, encoder_noise_std=0.0,
+        gyro_noise_std=0.0, acc_noise_std=0.0, zmp_bias_left=bias_l, zmp_bias_right=bias_r,
+    )
+    model = SensorModel(cfg)
+    xy_l, xy_r = FSR_XY_IN_FOOT["left"], FSR_XY_IN_FOOT["right"]
+    toe = xy_r[:, 0].max()
+    cop_r = np.array([toe - 0.01, 0.0])  # 1 cm behind the front FSRs
+    fl = distribute_to_fsrs(20.0, np.array([0.0, 0.0]), xy_l)
+    fr = distribute_to_fsrs(25.0, cop_r, xy_r)
+    out = model.apply(_raw(0.0, fl, fr))
+    applied = model.applied_bias
+    np.testing.assert_allclose(applied[0], bias_l, atol=1e-12)
+    shown = fsr_cop(out.fsr_right, xy_r)[0] - fsr_cop(fr, xy_r)[0]
+    np.testing.assert_allclose(applied[1], shown, atol=1e-12)
+    assert applied[1][0] == pytest.approx(0.01, abs=1e-9)  # only up to the hull
+    unloaded = model.apply(_raw(0.01, fl, np.zeros(4)))
+    assert unloaded.fsr_right.sum() == 0.0 and not model.applied_bias[1].any()
+    ideal = SensorModel(SensorConfig(profile="ideal"))
+    ideal.apply(_raw(0.0, fl, fr))
+    assert not ideal.applied_bias.any()
+
+
 def test_sensor_model_noise_has_the_configured_spread():
     cfg = SensorConfig(profile="realistic", fsr_delay_samples=0, zmp_bias_left=(0.0, 0.0),
                        zmp_bias_right=(0.0, 0.0), fsr_noise_std=0.3, encoder_noise_std=0.001,

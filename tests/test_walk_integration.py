@@ -1,10 +1,12 @@
 """Closed-loop walks of the simulated NAO with realistic sensors, checked by their outcome."""
 
+import numpy as np
 import pytest
 
 from zmpwalk.cli import main
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.run import run_walk
+from zmpwalk.engine.runlog import read_log
 from zmpwalk.robot.disturbances import parse_push
 
 pytestmark = pytest.mark.slow
@@ -59,3 +61,24 @@ def test_push_during_walk_is_survived(tmp_path):
     cfg = _cfg(controller="lmpc-constrained", speed=0.14, steps=8)
     m = run_walk(cfg, tmp_path, pushes=[parse_push("2.0,0,8,0.1")], progress=False)
     assert not m["fell"] and m["steps_completed"] == 8
+
+
+def test_standing_bias_estimate_converges_to_the_injected_bias(tmp_path):
+    """Standing, the cart-table model is exact, so the observer's bias state (eqs. 37-39) must
+    find the bias the sensor model injected (here 1 cm / 2 mm, larger than the defaults),
+    through the 50 ms FSR delay and the noise, within 1 mm."""
+    data = config_to_mapping(Config())
+    data["engine"].update(controller="lmpc-constrained", speed=0.0, steps=1)
+    data["gait"].update(initial_stand_s=6.0)
+    data["sensors"].update(zmp_bias_left=[0.010, 0.008], zmp_bias_right=[0.010, -0.004])
+    cfg = config_from_mapping(data)
+    m = run_walk(cfg, tmp_path, progress=False)
+    assert not m["fell"]
+    log = read_log(tmp_path / "log.csv")
+    t = np.asarray(log["t"], float)
+    late = (t > 4.0) & (t < 6.0)  # standing, 2.5 bias time constants after the start
+    for axis, injected in (("x", 0.010), ("y", 0.002)):
+        true = np.asarray(log[f"bias_true_{axis}"], float)[late]
+        est = np.asarray(log[f"bias_est_{axis}"], float)[late]
+        assert abs(true.mean() - injected) < 5e-4  # equal feet loads: the feet's mean bias
+        assert abs(est.mean() - true.mean()) < 1e-3

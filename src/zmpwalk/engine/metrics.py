@@ -33,7 +33,12 @@ before the fall time, all rows if the robot did not fall):
   ground force has ``z > CONTACT_FORCE_N`` (5 N); a row is in contact when some foot is.
 - ``max_abs_jerk`` {x, y}: largest |commanded jerk| per axis over the upright rows [m/s^3].
 - ``bias_estimate_m`` {x, y}: mean of the observer's bias estimate (eq. 39) over the last
-  ``min(2 s, a third of the upright part)`` of the upright rows.
+  ``min(2 s, a third of the upright part)`` of the upright rows; ``bias_injected_m`` {x, y}: the
+  mean, over the same rows, of the bias the sensor model put on the FSR ZMP (``bias_true_x/y``,
+  load-weighted foot biases), and ``bias_error_m`` the larger per-axis difference of the two
+  (present when the log has ``bias_true_x/y``). The estimate also absorbs whatever the
+  cart-table model gets wrong about the robot's ZMP, so a walk's ``bias_error_m`` is not the
+  estimator's error alone (docs/estimation.md).
 - ``controller_step_us`` / ``engine_tick_us`` {median, p99}: wall time of the controller step and
   of the whole engine tick (without the physics) [microseconds], over all rows.
 - ``realtime_factor``: simulated time / wall time of the run loop (physics, engine, logging).
@@ -368,6 +373,14 @@ def summarize_walk(
     jerk = np.column_stack([col("jerk_x"), col("jerk_y")])[upright]
     bias = np.column_stack([col("bias_est_x"), col("bias_est_y")])[upright]
     max_jerk = tuple(float(v) for v in np.max(np.abs(jerk), axis=0)) if len(jerk) else None
+    bias_mean = tail_mean(t_truth[upright], bias) if len(bias) else None
+    injected = None
+    if "bias_true_x" in log and len(bias):
+        true_bias = np.column_stack([col("bias_true_x"), col("bias_true_y")])[upright]
+        injected = tail_mean(t_truth[upright], true_bias)
+    bias_error = None
+    if injected is not None and bias_mean is not None:
+        bias_error = float(np.max(np.abs(np.subtract(bias_mean, injected))))
     return {
         "fell": fell,
         "fall_time_s": None if fall_time is None else float(fall_time),
@@ -382,7 +395,9 @@ def summarize_walk(
         "zmp_contact_ticks": tracking["n"],
         "zmp_outside_support_fraction": float(np.mean(outside)) if len(outside) else None,
         "max_abs_jerk": _xy(max_jerk),
-        "bias_estimate_m": _xy(tail_mean(t_truth[upright], bias) if len(bias) else None),
+        "bias_estimate_m": _xy(bias_mean),
+        "bias_injected_m": _xy(injected),
+        "bias_error_m": bias_error,
         "controller_step_us": percentiles(col("controller_us")),
         "engine_tick_us": percentiles(col("tick_us")),
         "ik_clipped_ticks": int(np.nansum(col("ik_clipped"))) if "ik_clipped" in log else None,

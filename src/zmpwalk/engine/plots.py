@@ -196,8 +196,9 @@ def plot_bias(
 ) -> Path:
     """Fig. 13: the estimated ZMP bias in x and y [mm] over time, support phases shaded.
 
-    ``foot_bias`` ``{"left": (x, y), "right": (x, y)}`` [m]: the sensor model's per-foot CoP
-    bias, drawn in single support for comparison (realistic sensors).
+    The bias the sensor model injected (``bias_true_x/y``, the feet's biases weighted by their
+    loads) is drawn for comparison when the log has it; otherwise ``foot_bias``
+    ``{"left": (x, y), "right": (x, y)}`` [m], the per-foot CoP bias, in single support.
     """
     plt = _pyplot()
     t = np.asarray(log["t"], dtype=float)
@@ -207,7 +208,13 @@ def plot_bias(
         mm = 1000.0 * np.asarray(log[f"bias_est_{axis}"], dtype=float)
         ax.plot(t, mm, color="black", lw=1.2, label="estimated bias (observer)")
         shown = [mm]
-        if foot_bias is not None:
+        if f"bias_true_{axis}" in log and np.any(np.asarray(log[f"bias_true_{axis}"], float)):
+            injected = 1000.0 * np.asarray(log[f"bias_true_{axis}"], dtype=float)
+            t_true = np.asarray(log.get("t_truth", t), dtype=float)
+            ax.plot(t_true, injected, color="tab:purple", ls="--", lw=1.0,
+                    label="injected bias (sensor model, load-weighted feet)")  # fmt: skip
+            shown.append(injected)
+        elif foot_bias is not None:
             model = _support_foot_bias(log["phase"], foot_bias, k)
             ax.plot(
                 t,

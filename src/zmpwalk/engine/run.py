@@ -7,7 +7,8 @@
   engine's row (:data:`zmpwalk.engine.walk.LOG_COLUMNS`: reference, measured and estimated ZMP,
   CoM, jerk, bias estimate, support phase, timings) with the ground truth after the tick's
   physics step (``t_truth = t + ts``: true ZMP, CoM, feet, torso, the feet's normal forces and
-  whether the true ZMP is outside the true support polygon, see :mod:`zmpwalk.engine.metrics`);
+  whether the true ZMP is outside the true support polygon, see :mod:`zmpwalk.engine.metrics`;
+  ``bias_true_x/y``, the ZMP bias the sensor model put on the FSRs);
 - ``metrics.json`` (:func:`zmpwalk.engine.metrics.summarize_walk` plus the run's context and its
   full configuration), written also when the run ends by an exception (with ``"error"``);
 - ``zmp_x.png``, ``zmp_y.png``, ``bias.png`` (:mod:`zmpwalk.engine.plots`, Figs. 11-13);
@@ -44,7 +45,7 @@ __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json
 RUN_LOG_COLUMNS = (
     *LOG_COLUMNS,
     "t_truth", "force_left_z", "force_right_z", "zmp_outside", "zmp_outside_m",
-    "zmp_ref_feet_x", "zmp_ref_feet_y",
+    "zmp_ref_feet_x", "zmp_ref_feet_y", "bias_true_x", "bias_true_y",
 )  # fmt: skip
 
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
@@ -207,6 +208,8 @@ def run_walk(
                     force_left_z=float(truth.force_left[2]),
                     force_right_z=float(truth.force_right[2]),
                     zmp_outside=outside, zmp_outside_m=distance,
+                    bias_true_x=float(truth.fsr_zmp_bias[0]),
+                    bias_true_y=float(truth.fsr_zmp_bias[1]),
                 )  # fmt: skip
                 row.update(_reference_on_true_feet(row))
                 log.append(row)

@@ -49,7 +49,7 @@ def walk_config(controller: str, **engine) -> Config:
 def _summary(m: dict) -> dict:
     keys = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
             "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk",
-            "bias_estimate_m")  # fmt: skip
+            "bias_estimate_m", "bias_injected_m", "bias_error_m")  # fmt: skip
     return {k: m.get(k) for k in keys}
 
 
@@ -82,18 +82,19 @@ def make_fig12(out: Path) -> dict:
     return _walk_figure(Path(out), "fig12", "lmpc-constrained", "Constrained Laguerre LMPC")
 
 
-def _injected_bias(log: dict, cfg: Config) -> np.ndarray:
-    """(n, 2) bias the sensor model put on the combined ZMP: the load-weighted foot biases."""
-    left = np.asarray(cfg.sensors.zmp_bias_left)
-    right = np.asarray(cfg.sensors.zmp_bias_right)
-    fl = np.clip(np.asarray(log["force_left_z"], float), 0.0, None)
-    fr = np.clip(np.asarray(log["force_right_z"], float), 0.0, None)
-    total = np.where(fl + fr > 0, fl + fr, np.nan)
-    return (fl[:, None] * left + fr[:, None] * right) / total[:, None]
+def _tail(log: dict, names: tuple[str, str], window) -> np.ndarray:
+    return np.nanmean(np.column_stack([log[n] for n in names]).astype(float)[window], axis=0)
 
 
 def make_fig13(out: Path) -> dict:
-    """Fig. 13: the estimated ZMP bias; and the ablation of the estimation stages."""
+    """Fig. 13: the estimated ZMP bias; and the ablation of the estimation stages.
+
+    The bias estimate is compared with the bias the sensor model injected (``bias_true``,
+    load-weighted foot biases) over the last 2 s. While walking the estimate also holds the
+    cart-table model's mean error, so the same walk is run again without injected bias (same
+    seed): the difference of the two estimates is what the observer attributed to the
+    injected bias (``bias_attributed_*``), to compare with the injected one.
+    """
     out = Path(out)
     cfg = walk_config("lmpc-constrained")
     metrics, log = _run(out, "fig13", cfg)
@@ -104,18 +105,31 @@ def make_fig13(out: Path) -> dict:
         fall_time=metrics.get("fall_time_s"),
         foot_bias={"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right},
     )
+    unbiased = dataclasses.replace(
+        cfg, sensors=dataclasses.replace(cfg.sensors, zmp_bias_left=(0.0, 0.0),
+                                         zmp_bias_right=(0.0, 0.0)),
+    )  # fmt: skip
+    metrics0, log0 = _run(out, "fig13-no-injected-bias", unbiased)
+    n = min(len(log["t"]), len(log0["t"]))
+    log = {k: np.asarray(v)[:n] for k, v in log.items()}
+    log0 = {k: np.asarray(v)[:n] for k, v in log0.items()}
     t = np.asarray(log["t"], float)
-    est = np.column_stack([log["bias_est_x"], log["bias_est_y"]])
-    injected = _injected_bias(log, cfg)
-    window = t >= t[-1] - 2.0
-    est_mean = np.nanmean(est[window], axis=0)
-    inj_mean = np.nanmean(injected[window], axis=0)
-    result = {
-        "walk": _summary(metrics),
-        "bias_estimate_last_2s_m": {"x": float(est_mean[0]), "y": float(est_mean[1])},
-        "bias_injected_last_2s_m": {"x": float(inj_mean[0]), "y": float(inj_mean[1])},
-        "bias_error_m": float(np.max(np.abs(est_mean - inj_mean))),
-    }
+    windows = {"last_2s": t >= t[-1] - 2.0, "walking": (t > 3.0) & (t < t[-1] - 2.0)}
+    result = {"walk": _summary(metrics), "walk_without_injected_bias": _summary(metrics0)}
+    errors = []
+    for name, window in windows.items():
+        est = _tail(log, ("bias_est_x", "bias_est_y"), window)
+        est0 = _tail(log0, ("bias_est_x", "bias_est_y"), window)
+        injected = _tail(log, ("bias_true_x", "bias_true_y"), window)
+        attributed = est - est0
+        result[f"bias_estimate_{name}_m"] = {"x": float(est[0]), "y": float(est[1])}
+        result[f"bias_injected_{name}_m"] = {"x": float(injected[0]), "y": float(injected[1])}
+        result[f"bias_without_injection_{name}_m"] = {"x": float(est0[0]), "y": float(est0[1])}
+        result[f"bias_attributed_{name}_m"] = {"x": float(attributed[0]),
+                                               "y": float(attributed[1])}  # fmt: skip
+        result[f"bias_error_{name}_m"] = float(np.max(np.abs(est - injected)))
+        errors.append(float(np.max(np.abs(attributed - injected))))
+    result["bias_attribution_error_m"] = max(errors)
     # ablation: the same walk with the delay filter and the bias state switched off
     ablations = {
         "no_delay_filter": {"delay_filter": False},

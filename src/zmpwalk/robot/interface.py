@@ -102,6 +102,11 @@ class GroundTruth:
         torso_pos: (3,) torso origin [m]; torso_rot: (3, 3) torso to world.
         foot_pos_left, foot_pos_right: (3,) foot-frame origins [m] (sole centres).
         foot_rot_left, foot_rot_right: (3, 3) foot to world.
+        fsr_zmp_bias: (2,) the ZMP bias [m] the sensor model put on this tick's combined FSR ZMP
+            (world x, y; the load-weighted foot biases, rotated with the feet, as far as the
+            FSRs can express them), before the FSR delay: the measured ZMP carries it ``d`` ticks
+            later. Zeros for ideal sensors. What the observer's bias state should converge to
+            where the cart-table model is exact (eq. 39).
     """
 
     t: float
@@ -120,6 +125,7 @@ class GroundTruth:
     foot_pos_right: np.ndarray
     foot_rot_left: np.ndarray
     foot_rot_right: np.ndarray
+    fsr_zmp_bias: np.ndarray
 
 
 class Robot(abc.ABC):

@@ -320,6 +320,7 @@ class MujocoNao(Robot):
             foot_pos_right=pos[1],
             foot_rot_left=rot[0],
             foot_rot_right=rot[1],
+            fsr_zmp_bias=self._fsr_zmp_bias.copy(),
         )
 
     def torso_tilt(self) -> float:
@@ -446,8 +447,25 @@ class MujocoNao(Robot):
             imu_quat=sd[quat],
         )
         self._raw = self._sensor_model.apply(self._raw_ideal)
+        self._fsr_zmp_bias = self._combined_bias(sole_rot)
         self._frame = None
         self._ideal_frame = None
+
+    def _combined_bias(self, sole_rot: np.ndarray) -> np.ndarray:
+        """(2,) world-frame bias of the combined FSR ZMP: the feet's applied CoP shifts
+        (:attr:`SensorModel.applied_bias`) rotated into the world and load-weighted (the bias
+        leaves each foot's load unchanged)."""
+        shift = self._sensor_model.applied_bias
+        raw = self._raw_ideal
+        loads = (float(raw.fsr_left.sum()), float(raw.fsr_right.sum()))
+        total = loads[0] + loads[1]
+        if total <= 0.0 or not shift.any():
+            return np.zeros(2)
+        out = np.zeros(2)
+        for k in range(2):
+            rot = sole_rot[self._sole_list[k]].reshape(3, 3)
+            out += loads[k] * (rot[:2, :2] @ shift[k])
+        return out / total
 
     def _derive(self, raw: RawReadings) -> SensorFrame:
         """Foot CoPs, measured foot poses (encoders + IMU orientation) and combined ZMP."""

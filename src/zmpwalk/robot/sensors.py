@@ -242,6 +242,7 @@ class SensorModel:
             tuple(float(v) for v in self.cfg.zmp_bias_right),
         )
         self._buffer: collections.deque = collections.deque(maxlen=self.cfg.fsr_delay_samples + 1)
+        self._applied = np.zeros((2, 2))
         n_q = len(nao.JOINT_NAMES)
         self._noise_std = np.concatenate(
             [
@@ -261,19 +262,35 @@ class SensorModel:
     def reset(self) -> None:
         """Forget the delay line (the next reading refills it) and restart the noise."""
         self._buffer.clear()
+        self._applied[:] = 0.0
         self._rng = np.random.default_rng(self.cfg.seed)
+
+    @property
+    def applied_bias(self) -> np.ndarray:
+        """(2, 2) CoP shift [m] that the bias really put on the latest reading, per foot (left,
+        right) in its foot frame, before the delay line: the configured bias, less where the
+        biased CoP left the FSRs' hull (the forces cannot express a CoP outside it); zeros for an
+        unloaded foot and for the ``ideal`` profile. Simulation truth, for judging the bias
+        estimate (eq. 39)."""
+        return self._applied.copy()
 
     def _biased(self, forces: np.ndarray) -> np.ndarray:
         """(2, 4) FSR forces of the same loads with each foot's CoP moved by its bias (the
         loads re-distributed onto the FSRs: exact while the biased CoP is within their hull)."""
         out = np.empty_like(forces)
+        applied = self._applied
         for k in range(2):
-            cop_x, cop_y, load = self._layouts[k].cop(forces[k].tolist())
+            layout = self._layouts[k]
+            cop_x, cop_y, load = layout.cop(forces[k].tolist())
             if load <= 0.0:
                 out[k] = forces[k]
+                applied[k] = 0.0
                 continue
             bx, by = self._bias[k]
-            out[k] = self._layouts[k].distribute(load, cop_x + bx, cop_y + by)
+            out[k] = biased = layout.distribute(load, cop_x + bx, cop_y + by)
+            new_x, new_y, _ = layout.cop(biased.tolist())
+            applied[k, 0] = new_x - cop_x
+            applied[k, 1] = new_y - cop_y
         return out
 
     def apply(self, raw: RawReadings) -> RawReadings:
