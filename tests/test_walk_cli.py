@@ -180,3 +180,19 @@ def test_a_real_short_walk_from_the_command_line(tmp_path, capsys):
     assert ("FELL" in captured.out) == metrics["fell"]
     for name in ("log.csv", "zmp_x.png", "zmp_y.png", "bias.png"):
         assert (out / name).is_file()
+
+
+def test_output_into_a_closed_pipe_ends_quietly():
+    """``zmpwalk config | head -1``: the reader has gone; no traceback, status 128 + SIGPIPE."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from zmpwalk.cli import main; import sys; "
+         "sys.exit(main(['config']))"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    proc.stdout.close()  # nobody reads: the first write fails with EPIPE
+    stderr = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141
+    assert "Traceback" not in stderr

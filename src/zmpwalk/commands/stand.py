@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from zmpwalk.config import Config, config_to_mapping, load_config
+from zmpwalk.commands._options import add_config_option, add_push_option, base_config, parse_pushes
+from zmpwalk.config import config_to_mapping
 
 STOP_AFTER_FALL_S = 0.5
 
@@ -52,18 +53,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--duration", type=float, default=10.0, help="simulated time [s] (default 10)")
     p.add_argument("--out", default="runs/stand", metavar="DIR", help="output folder")
-    p.add_argument(
-        "--push",
-        action="append",
-        default=[],
-        metavar="T,FX,FY,DURATION",
-        help="push the torso with (FX, FY) N from T s for DURATION s (inf: constant); repeatable",
-    )
+    add_push_option(p)
     p.add_argument(
         "--sensors", choices=("ideal", "realistic"), help="sensor profile (default: config's)"
     )
     p.add_argument("--ground", choices=("flat", "uneven"), help="ground (default: config's)")
-    p.add_argument("--config", metavar="FILE.toml", help="configuration file")
+    add_config_option(p)
     p.add_argument("--video", action="store_true", help="also write DIR/stand.mp4")
     p.add_argument("--viewer", action="store_true", help="show mujoco.viewer if a display exists")
     p.set_defaults(func=run)
@@ -79,10 +74,8 @@ def _stats(values: np.ndarray) -> dict:
 def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration must be a positive number of seconds, got {args.duration!r}")
-    from zmpwalk.robot.disturbances import parse_push
-
-    pushes = [parse_push(text) for text in args.push]
-    cfg = load_config(args.config) if args.config else Config()
+    pushes = parse_pushes(args.push)
+    cfg = base_config(args.config)
     if args.sensors:
         sensors = dataclasses.replace(cfg.sensors, profile=args.sensors)
         cfg = dataclasses.replace(cfg, sensors=sensors)

@@ -17,7 +17,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from zmpwalk.config import Config, ConfigError, config_from_mapping, config_to_mapping, load_config
+from zmpwalk.commands._options import (
+    add_config_option,
+    add_push_option,
+    base_config,
+    parse_pushes,
+)
+from zmpwalk.config import Config, ConfigError, config_from_mapping, config_to_mapping
 
 TERRAIN = {"flat": "flat", "rough": "uneven"}  # --terrain -> robot.ground
 
@@ -56,19 +62,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=("ideal", "realistic"),
         help="sensor profile (default: config's, realistic)",
     )
-    p.add_argument(
-        "--push",
-        action="append",
-        default=[],
-        metavar="T,FX,FY,DURATION",
-        help="push the torso with (FX, FY) N from T s for DURATION s (inf: constant); repeatable",
-    )
+    add_push_option(p)
     p.add_argument(
         "--terrain",
         choices=tuple(TERRAIN),
         help="flat ground or rough (random steps, robot.ground = uneven)",
     )
-    p.add_argument("--config", metavar="FILE.toml", help="configuration file")
+    add_config_option(p)
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/walk-<date-time>)")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
@@ -81,14 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def build_config(args: argparse.Namespace) -> Config:
     """Defaults <- ``--config`` file <- options; ``ValueError`` naming the bad key or option."""
-    if args.config:
-        try:
-            base = load_config(args.config)
-        except ConfigError as exc:
-            text = str(exc)
-            raise ConfigError(text if args.config in text else f"{args.config}: {text}") from None
-    else:
-        base = Config()
+    base = base_config(args.config)
     data = config_to_mapping(base)
     values = {
         "--controller": args.controller,
@@ -113,22 +106,6 @@ def build_config(args: argparse.Namespace) -> Config:
             if values[option] is not None and any(text.startswith(f"{s}.{k}") for s, k in keys):
                 raise ConfigError(f"{option} {values[option]}: {text}") from None
         raise
-
-
-def parse_pushes(texts) -> list:
-    """``--push`` texts -> :class:`~zmpwalk.robot.disturbances.Push` (``ValueError`` naming it)."""
-    from zmpwalk.robot.disturbances import parse_push
-
-    pushes = []
-    for text in texts:
-        try:
-            pushes.append(parse_push(text))
-        except ValueError as exc:
-            message = str(exc)
-            if "--push" not in message:
-                message = f"--push {text!r}: {message}"
-            raise ValueError(message) from None
-    return pushes
 
 
 def _num(value, fmt: str, scale: float = 1.0, unit: str = "") -> str:
