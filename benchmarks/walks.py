@@ -37,6 +37,11 @@ CASES = [
         {},
     ),
     (
+        "lmpc, sideways 20 steps",
+        {"controller": "lmpc", "speed": 0.0, "lateral": 0.05, "steps": 20},
+        {},
+    ),
+    (
         "preview, sideways 20 steps",
         {"controller": "preview", "speed": 0.0, "lateral": 0.05, "steps": 20},
         {},

@@ -1,10 +1,12 @@
 """Closed-loop walks of the simulated NAO with realistic sensors, checked by their outcome."""
 
+import numpy as np
 import pytest
 
 from zmpwalk.cli import main
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.run import run_walk
+from zmpwalk.engine.runlog import read_log
 from zmpwalk.robot.disturbances import parse_push
 
 pytestmark = pytest.mark.slow
@@ -33,13 +35,28 @@ def test_straight_walk_of_ten_steps(tmp_path, controller, speed):
     assert m["zmp_outside_support_fraction"] < 0.02
 
 
-@pytest.mark.parametrize("engine", [{"lateral": 0.05}, {"turn": 0.3}])
-def test_sideways_and_turning_walks(tmp_path, engine):
-    cfg = _cfg(controller="lmpc-constrained", speed=0.0, steps=8, **engine)
+def test_turning_walk(tmp_path):
+    cfg = _cfg(controller="lmpc-constrained", speed=0.0, steps=8, turn=0.3)
     m = run_walk(cfg, tmp_path, progress=False)
     assert not m["fell"] and m["steps_completed"] == 8
-    if "lateral" in engine:  # it moved sideways, to the left
-        assert m["distance_m"] > 0.6 * 7 * 0.05 * cfg.gait.step_period_s
+
+
+def test_sideways_walk_of_twenty_steps_does_not_build_up_a_rocking(tmp_path):
+    """The acceptance walk that fell after its last step (sensor seed 1) when the estimate
+    feedback (``engine.feedback_gain`` 0.1) drove a limit cycle at the gait's two-step period:
+    the deviation grew step after step, the torso rocked up to 0.6 rad and the lateral ZMP RMSE
+    was 51-57 mm on every seed. Below the onset the torso stays within ~0.07 rad."""
+    data = config_to_mapping(Config())
+    data["engine"].update(controller="lmpc-constrained", speed=0.0, lateral=0.05, steps=20)
+    data["sensors"]["seed"] = 1
+    cfg = config_from_mapping(data)
+    m = run_walk(cfg, tmp_path, progress=False)
+    assert not m["fell"] and m["steps_completed"] == 20
+    # it moved sideways, to the left (19 steps follow the command, the last closes the feet)
+    assert m["distance_m"] > 0.6 * 19 * 0.05 * cfg.gait.step_period_s
+    tilt = read_log(tmp_path / "log.csv")["torso_tilt"]
+    assert np.nanmax(tilt) < 0.2
+    assert m["zmp_rmse_m"]["y"] < 0.04
 
 
 def test_a_hard_push_is_a_clean_fall(tmp_path):

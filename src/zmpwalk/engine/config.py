@@ -6,7 +6,14 @@ form of the paper's Fig. 10: for the linear controllers, ``u(x_cmd + g d) = u(x_
 The paper feeds back the estimate itself (``gain = 1``). On the simulated NAO that loop is
 unstable: the real CoM follows the commanded one through the servos' compliance and a ~1.3 Hz
 whole-body rocking mode, and gains designed for the cart-table (preview Gx ~ 2.3e4) excite it;
-walks fall within 1-3 s for gains of 0.3 and 1.0 and complete for 0.05-0.1 (docs/walking.md).
+walks fall within 1-3 s for gains of 0.3 and 1.0 (docs/walking.md).
+
+The default 0.05 keeps a margin below the onset of a limit cycle at the gait's two-step period
+(0.72 s, 1.4 Hz, next to that mode). With gain 0 the estimated deviation is a periodic +-11 mm
+(the real CoM lags the command); feeding it back amplifies it (19 mm at 0.05, 24 mm at 0.07) and
+from ~0.08 it grows step after step until the ZMP saturates at the sole edges (40-60 mm at 0.1 in
+every walk; in sideways walks of both LMPCs the torso rocked up to 0.4-0.6 rad and 3 of 12 runs
+fell after their last step). Pushes of 8-16 N for 0.1 s gave the same outcomes at 0, 0.05 and 0.1.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ class EngineConfig:
     turn: float = param(0.0, ge=-3.0, le=3.0, doc="turn rate command wz [rad/s]")
     steps: int = param(30, ge=1, le=10000, doc="number of steps (the last one closes the feet)")
     feedback_gain: float = param(
-        0.1,
+        0.05,
         ge=0.0,
         le=1.0,
         doc="state the controllers act on: x_cmd + gain (x_est - x_cmd); 1 = the estimate (paper)",
