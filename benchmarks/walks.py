@@ -73,6 +73,42 @@ CASES = [
     ),
 ]
 
+# The paper's closed loop made to walk: the estimate fed back in full, the command propagated
+# from it (A x_est + b u) and the balance stabilizer on the support ankle (docs/walking.md).
+PAPER_LOOP = {
+    "feedback_gain": 1.0,
+    "command_from": "controlled",
+    "stabilizer_gyro": (0.03, 0.03),
+    "stabilizer_tilt": (1.0, 1.0),
+}
+_LC14 = {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, **PAPER_LOOP}
+CASES += [
+    ("paper loop: lmpc-constrained 0.14, full estimation", _LC14, {}),
+    ("paper loop: lmpc-constrained 0.14, no delay filter", _LC14, {"delay_filter": False}),
+    ("paper loop: lmpc-constrained 0.14, no bias state", _LC14, {"bias_state": False}),
+    (
+        "paper loop: lmpc-constrained 0.14, neither",
+        _LC14,
+        {"delay_filter": False, "bias_state": False},
+    ),
+    (
+        "paper loop: lmpc-constrained 0.21, straight 30 steps",
+        {**_LC14, "speed": 0.21},
+        {},
+    ),
+    (
+        "paper loop: lmpc-constrained, sideways 20 steps",
+        {**_LC14, "speed": 0.0, "lateral": 0.05, "steps": 20},
+        {},
+    ),
+    (
+        "paper loop: lmpc-constrained, turning 20 steps",
+        {**_LC14, "speed": 0.0, "turn": 0.3, "steps": 20},
+        {},
+    ),
+    ("paper loop: preview 0.14", {**_LC14, "controller": "preview"}, {}),
+]
+
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
         "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk", "bias_estimate_m",
         "controller_step_us", "realtime_factor")  # fmt: skip

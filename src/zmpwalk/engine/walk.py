@@ -9,11 +9,14 @@ Each tick ``k``:
    bias-augmented observer, eqs. 37-39, :class:`zmpwalk.estimation.EstimatorChain`);
 4. run the chosen controller on that state with the gait's reference window ``[k, k + Np]``
    (preview control with the inverse system, or unconstrained / constrained Laguerre LMPC);
-5. integrate the jerk into the commanded CoM state (eq. 2) and feed the estimator;
+5. integrate the jerk into the commanded CoM state (eq. 2; from the model state of its own or,
+   ``engine.command_from = "controlled"``, from the state the controller acted on: the paper's
+   ``A x_est + b u`` at ``feedback_gain = 1``) and feed the estimator;
 6. apply the adaptive step correction (eq. 36) to the swinging foot, take both feet's poses
    for the next tick from the gait (swing trajectory of section V);
 7. solve the whole-body IK (torso placement + analytical leg IK) with the actuation-error
-   correction (section VI) and command the joints; step the robot.
+   correction (section VI), add the balance stabilizer's IMU feedback to the support ankle
+   (:mod:`zmpwalk.robot.stabilizer`, off by default) and command the joints; step the robot.
 
 The engine only wires the packages together; the maths lives in ``model``, ``control``,
 ``estimation``, ``gait`` and ``robot``.
@@ -35,6 +38,7 @@ from zmpwalk.robot import kinematics
 from zmpwalk.robot.actuation import ActuationCorrection
 from zmpwalk.robot.interface import Robot
 from zmpwalk.robot.odometry import encoder_com_level, level_to_world_offset
+from zmpwalk.robot.stabilizer import BalanceStabilizer
 from zmpwalk.robot.whole_body import WholeBodyIK, pose_matrix
 
 __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
@@ -110,6 +114,10 @@ class WalkEngine:
             base_posture, iterations=eng.ik_iterations, torso_pitch=eng.torso_pitch
         )
         self.actuation = ActuationCorrection(eng.actuation_gamma)
+        self.stabilizer = BalanceStabilizer(
+            eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
+            support_only=eng.stabilizer_support_only,
+        )  # fmt: skip
         self.window_length = self.controller.length
         self.k = 0
         frame = robot.read()
@@ -121,6 +129,7 @@ class WalkEngine:
         self.estimator.reset(self.x_cmd)
         self.u = np.zeros(2)
         self._kappa = cfg.engine.feedback_gain
+        self._command_from_controlled = cfg.engine.command_from == "controlled"
 
     @property
     def plan(self):
@@ -191,7 +200,8 @@ class WalkEngine:
             )
         self.u = u
         self.estimator.update(u, com_enc, zmp_meas)
-        self.x_cmd = self.x_cmd @ self.model.A.T + np.outer(u, self.model.b)
+        x_from = x_ctrl if self._command_from_controlled else self.x_cmd
+        self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
         # --- feet: step correction (eq. 36) and the poses for the next tick
         if self.cfg.gait.step_correction_gain > 0 and not fs.both_on_ground:
             z_next = self.estimator.zmp
@@ -216,8 +226,11 @@ class WalkEngine:
             com_target, t_left, t_right, yaw, support, correct=self._correct(frame),
             swing=swing, measured_torso=measured_torso,
         )  # fmt: skip
+        q_cmd = sol.q
+        if self.stabilizer.enabled:
+            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
-        robot.command(sol.q)
+        robot.command(q_cmd)
         robot.step()
         self.k += 1
         info = self.controller.info()
