@@ -18,8 +18,11 @@ from pathlib import Path
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.run import run_walk
 
+_PV14 = {"controller": "preview", "speed": 0.14, "steps": 30}
+
 CASES = [
-    ("preview, straight 30 steps", {"controller": "preview", "speed": 0.14, "steps": 30}, {}),
+    # commanded 0.15: at 0.14 the walk averages 0.1397 m/s (the first step's start-up counts)
+    ("preview, straight 30 steps", {"controller": "preview", "speed": 0.15, "steps": 30}, {}),
     ("lmpc, straight 30 steps", {"controller": "lmpc", "speed": 0.14, "steps": 30}, {}),
     (
         "lmpc-constrained, straight 30 steps",
@@ -71,6 +74,11 @@ CASES = [
         {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30},
         {},
     ),
+    # preview control is the controller whose inverse system is fed the estimated ZMP error
+    ("ablation: preview 0.14, full estimation", _PV14, {}),
+    ("ablation: preview 0.14, no delay filter", _PV14, {"delay_filter": False}),
+    ("ablation: preview 0.14, no bias state", _PV14, {"bias_state": False}),
+    ("ablation: preview 0.14, neither", _PV14, {"delay_filter": False, "bias_state": False}),
     (
         "ablation: lmpc-constrained 0.14, paper's feedback gain 1",
         {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, "feedback_gain": 1.0},
@@ -116,7 +124,7 @@ CASES += [
 
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
         "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk", "bias_estimate_m",
-        "controller_step_us", "realtime_factor")  # fmt: skip
+        "bias_injected_m", "bias_error_m", "controller_step_us", "realtime_factor")  # fmt: skip
 
 
 def main(argv=None) -> int:
@@ -144,9 +152,9 @@ def main(argv=None) -> int:
             )
     print(
         "| case | seeds fallen | steps | mean speed [m/s] | ZMP RMSE x / y [mm] "
-        "| max jerk x / y | bias est. x / y [mm] |"
+        "| max jerk x / y | bias est. x / y [mm] | bias injected x / y [mm] |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name, _, _ in CASES:
         rows = [r for r in results if r["case"] == name]
 
@@ -159,9 +167,10 @@ def main(argv=None) -> int:
         rmse = f"{1e3 * avg('zmp_rmse_m', 'x'):.1f} / {1e3 * avg('zmp_rmse_m', 'y'):.1f}"
         jerk = f"{avg('max_abs_jerk', 'x'):.1f} / {avg('max_abs_jerk', 'y'):.1f}"
         bias = f"{1e3 * avg('bias_estimate_m', 'x'):.2f} / {1e3 * avg('bias_estimate_m', 'y'):.2f}"
+        inj = f"{1e3 * avg('bias_injected_m', 'x'):.2f} / {1e3 * avg('bias_injected_m', 'y'):.2f}"
         print(
             f"| {name} | {fallen}/{len(rows)} | {avg('steps_completed'):.1f} | "
-            f"{avg('mean_speed_mps'):.3f} | {rmse} | {jerk} | {bias} |"
+            f"{avg('mean_speed_mps'):.3f} | {rmse} | {jerk} | {bias} | {inj} |"
         )
     return 0
 
