@@ -62,3 +62,18 @@ def test_cli_config_reports_bad_file(tmp_path, capsys):
     assert main(["config", "--config", str(path)]) == 2
     assert "model.ts" in capsys.readouterr().err
     assert main(["config"]) == 0
+
+
+def test_shipped_config_files_load():
+    """Every TOML under configs/ is a valid configuration (they are documented recipes)."""
+    from pathlib import Path
+
+    from zmpwalk.config import load_config
+
+    files = sorted((Path(__file__).parent.parent / "configs").glob("*.toml"))
+    assert files
+    for path in files:
+        cfg = load_config(path)
+        assert cfg.engine.controller in ("preview", "lmpc", "lmpc-constrained")
+    paper = load_config(Path(__file__).parent.parent / "configs" / "paper-loop.toml")
+    assert paper.engine.feedback_gain == 1.0 and paper.engine.command_from == "controlled"
