@@ -112,6 +112,12 @@ def _num(value, fmt: str, scale: float = 1.0, unit: str = "") -> str:
     return "n/a" if value is None else f"{value * scale:{fmt}}{unit}"
 
 
+def _injected(pair: dict | None) -> str:
+    if not pair or pair.get("x") is None or pair.get("y") is None:
+        return ""
+    return f" (sensor model injected {pair['x'] * 1e3:+.2f}, {pair['y'] * 1e3:+.2f} mm)"
+
+
 def format_summary(m: dict) -> str:
     """The one-screen summary of a walk's metrics."""
     cmd = m["commanded"]
@@ -142,7 +148,8 @@ def format_summary(m: dict) -> str:
         f" mm; max error {_num(err, '.1f', 1e3, ' mm')}; outside support "
         f"{_num(m['zmp_outside_support_fraction'], '.1f', 100, ' %')} of contact ticks",
         f"  max |jerk|    x {_num(jerk['x'], '.3g')}, y {_num(jerk['y'], '.3g')} m/s^3",
-        f"  bias estimate x {_num(bias['x'], '+.2f', 1e3)} mm, y {_num(bias['y'], '+.2f', 1e3)} mm",
+        f"  bias estimate x {_num(bias['x'], '+.2f', 1e3)} mm, y {_num(bias['y'], '+.2f', 1e3)} mm"
+        + _injected(m.get("bias_injected_m")),
         f"  controller    median {_num(ctrl['median'], '.0f')} us, p99 {_num(ctrl['p99'], '.0f')}"
         f" us per step (whole engine tick: median {_num(tick['median'], '.0f')} us)",
         f"  real time     x{_num(m['realtime_factor'], '.1f')} "
