@@ -94,32 +94,30 @@ PAPER_LOOP = {
     "stabilizer_gyro": (0.03, 0.03),
     "stabilizer_tilt": (1.0, 1.0),
 }
+PAPER_LOOP_ESTIMATION = {"observer_q": 0.1}  # as configs/paper-loop.toml
 _LC14 = {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, **PAPER_LOOP}
+_PL = PAPER_LOOP_ESTIMATION
 CASES += [
-    ("paper loop: lmpc-constrained 0.14, full estimation", _LC14, {}),
-    ("paper loop: lmpc-constrained 0.14, no delay filter", _LC14, {"delay_filter": False}),
-    ("paper loop: lmpc-constrained 0.14, no bias state", _LC14, {"bias_state": False}),
+    ("paper loop: lmpc-constrained 0.14, full estimation", _LC14, _PL),
+    ("paper loop: lmpc-constrained 0.14, no delay filter", _LC14, {**_PL, "delay_filter": False}),
+    ("paper loop: lmpc-constrained 0.14, no bias state", _LC14, {**_PL, "bias_state": False}),
     (
         "paper loop: lmpc-constrained 0.14, neither",
         _LC14,
-        {"delay_filter": False, "bias_state": False},
+        {**_PL, "delay_filter": False, "bias_state": False},
     ),
-    (
-        "paper loop: lmpc-constrained 0.21, straight 30 steps",
-        {**_LC14, "speed": 0.21},
-        {},
-    ),
+    ("paper loop: lmpc-constrained 0.21, straight 30 steps", {**_LC14, "speed": 0.21}, _PL),
     (
         "paper loop: lmpc-constrained, sideways 20 steps",
         {**_LC14, "speed": 0.0, "lateral": 0.05, "steps": 20},
-        {},
+        _PL,
     ),
     (
         "paper loop: lmpc-constrained, turning 20 steps",
         {**_LC14, "speed": 0.0, "turn": 0.3, "steps": 20},
-        {},
+        _PL,
     ),
-    ("paper loop: preview 0.14", {**_LC14, "controller": "preview"}, {}),
+    ("paper loop: preview 0.14", {**_LC14, "controller": "preview"}, _PL),
 ]
 
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",

@@ -11,6 +11,13 @@ from zmpwalk.model import CartTable
 from zmpwalk.sim import CartTableSim, MeasurementModel, reference_window, simulate
 
 BIAS = (0.006, -0.004)
+# The plant here IS the cart-table model, so the observer may lean on its model: the robot's
+# default (observer_q = 1) trusts the measurements more because the simulated NAO is not a
+# cart-table (docs/estimation.md); on this exact plant q = 1 passes more noise (7.9 / 7.0 mm
+# RMSE instead of 4.6 / 4.3) and the naive chain (no delay filter) diverges.
+EXACT_PLANT_Q = 0.1
+FULL = EstimationConfig(observer_q=EXACT_PLANT_Q)
+NAIVE = EstimationConfig(observer_q=EXACT_PLANT_Q, delay_filter=False, bias_state=False)
 SENSORS = MeasurementModel(com_noise_std=0.001, zmp_noise_std=0.005, zmp_delay_samples=5,
                            zmp_bias=BIAS)
 
@@ -50,8 +57,8 @@ def _run(cfg, seed=0, sensors=SENSORS):
 
 @pytest.mark.slow
 def test_chain_tracks_and_estimates_the_bias_and_beats_the_naive_estimator():
-    full, bias = _run(EstimationConfig())
-    naive, _ = _run(EstimationConfig(delay_filter=False, bias_state=False))
+    full, bias = _run(FULL)
+    naive, _ = _run(NAIVE)
     rmse_full = full.zmp_rmse(start=100)
     rmse_naive = naive.zmp_rmse(start=100)
     assert np.all(rmse_full < 0.006)  # 5 mm FSR noise, 1 mm encoder noise, 50 ms delay
@@ -64,8 +71,8 @@ def test_chain_tracks_and_estimates_the_bias_and_beats_the_naive_estimator():
 @pytest.mark.slow
 def test_without_noise_the_delay_filter_and_the_bias_state_each_matter():
     clean = MeasurementModel(zmp_delay_samples=5, zmp_bias=BIAS)
-    full, bias = _run(EstimationConfig(), sensors=clean)
-    naive, _ = _run(EstimationConfig(delay_filter=False, bias_state=False), sensors=clean)
+    full, bias = _run(FULL, sensors=clean)
+    naive, _ = _run(NAIVE, sensors=clean)
     assert full.zmp_rmse(start=100)[1] < 0.4 * naive.zmp_rmse(start=100)[1]
     # standing at the end: the bias leaves a ZMP offset unless it is estimated
     offset_full = np.mean(full.zmp[-100:] - full.zref[-100:], axis=0)

@@ -14,7 +14,7 @@ class EstimationConfig:
     """
 
     observer_q: float = param(
-        0.1,
+        1.0,
         gt=0.0,
         doc="Q_obs = q b b^T of the observer's dual LQR: unmodelled jerk variance [(m/s^3)^2]",
     )
