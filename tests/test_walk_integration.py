@@ -97,3 +97,22 @@ def test_standing_bias_estimate_converges_to_the_injected_bias(tmp_path):
         est = np.asarray(log[f"bias_est_{axis}"], float)[late]
         assert abs(true.mean() - injected) < 5e-4  # equal feet loads: the feet's mean bias
         assert abs(est.mean() - true.mean()) < 1e-3
+
+
+@pytest.mark.parametrize("controller", ["preview", "lmpc-constrained"])
+def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
+    tmp_path, controller
+):
+    """The issue's ablation on the robot: the same 10-step walk (same sensor seed) with the
+    FSR-delay filter and the bias state switched off tracks the reference worse (measured:
+    y RMSE +22-24 %, x +9-10 %)."""
+    rmse = {}
+    for name, est in (("full", {}), ("off", {"delay_filter": False, "bias_state": False})):
+        data = config_to_mapping(Config())
+        data["engine"].update(controller=controller, speed=0.14, steps=10)
+        data["estimation"].update(est)
+        m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
+        assert not m["fell"]
+        rmse[name] = m["zmp_rmse_m"]
+    assert rmse["off"]["y"] > 1.1 * rmse["full"]["y"]
+    assert rmse["off"]["x"] > rmse["full"]["x"]
