@@ -3,7 +3,7 @@
 Runs every case with the default configuration (realistic sensors: FSR delay 50 ms, noise,
 per-foot ZMP bias) over several sensor-noise seeds, and writes ``benchmarks/walks.json`` plus a
 Markdown table on stdout (quoted in the README and docs/walking.md). Each run's folder is kept
-under ``runs/walks/``. About 2-3 minutes on 2 cores::
+under ``runs/walks/``. About 6 minutes on 2 cores::
 
     .venv/bin/python benchmarks/walks.py [--seeds 0 1 2]
 """
@@ -120,6 +120,17 @@ CASES += [
     ("paper loop: preview 0.14", {**_LC14, "controller": "preview"}, _PL),
 ]
 
+# rough ground (robot.ground = "uneven": seeded random steps up to 5 mm; --terrain rough); the
+# ground seed follows the sensor seed
+ROUGH = {"ground": "uneven"}
+CASES += [
+    ("rough: lmpc-constrained 0.14, 30 steps",
+     {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30}, {}, ROUGH),
+    ("rough: lmpc-constrained 0.21, 30 steps",
+     {"controller": "lmpc-constrained", "speed": 0.21, "steps": 30}, {}, ROUGH),
+    ("rough: preview 0.14, 30 steps", _PV14, {}, ROUGH),
+]  # fmt: skip
+
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
         "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk", "bias_estimate_m",
         "bias_injected_m", "bias_error_m", "controller_step_us", "realtime_factor")  # fmt: skip
@@ -132,12 +143,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     results = []
     out_path = Path(args.out)
-    for name, engine, estimation in CASES:
+    for name, engine, estimation, *robot in CASES:
         for seed in args.seeds:
             data = config_to_mapping(Config())
             data["engine"].update(engine)
             data["estimation"].update(estimation)
             data["sensors"]["seed"] = seed
+            if robot:
+                data["robot"].update(robot[0], ground_seed=seed)
             cfg = config_from_mapping(data)
             folder = Path("runs/walks") / f"{len(results):03d}"
             m = run_walk(cfg, folder, progress=False)
@@ -153,7 +166,7 @@ def main(argv=None) -> int:
         "| max jerk x / y | bias est. x / y [mm] | bias injected x / y [mm] |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for name, _, _ in CASES:
+    for name, *_ in CASES:
         rows = [r for r in results if r["case"] == name]
 
         def avg(key, axis=None, rows=rows):
