@@ -320,7 +320,7 @@ class MujocoNao(Robot):
             foot_pos_right=pos[1],
             foot_rot_left=rot[0],
             foot_rot_right=rot[1],
-            fsr_zmp_bias=self._fsr_zmp_bias.copy(),
+            fsr_zmp_bias=self._combined_bias(d.site_xmat),
         )
 
     def torso_tilt(self) -> float:
@@ -447,14 +447,14 @@ class MujocoNao(Robot):
             imu_quat=sd[quat],
         )
         self._raw = self._sensor_model.apply(self._raw_ideal)
-        self._fsr_zmp_bias = self._combined_bias(sole_rot)
         self._frame = None
         self._ideal_frame = None
 
     def _combined_bias(self, sole_rot: np.ndarray) -> np.ndarray:
-        """(2,) world-frame bias of the combined FSR ZMP: the feet's applied CoP shifts
-        (:attr:`SensorModel.applied_bias`) rotated into the world and load-weighted (the bias
-        leaves each foot's load unchanged)."""
+        """(2,) world-frame bias of the combined FSR ZMP of the latest capture: the feet's applied
+        CoP shifts (:attr:`SensorModel.applied_bias`) rotated into the world and load-weighted
+        (the bias leaves each foot's load unchanged). Only :meth:`truth` needs it, so the
+        control path (:meth:`read`) does not pay for it."""
         shift = self._sensor_model.applied_bias
         raw = self._raw_ideal
         loads = (float(raw.fsr_left.sum()), float(raw.fsr_right.sum()))
