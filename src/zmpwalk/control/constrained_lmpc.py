@@ -67,14 +67,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from zmpwalk.control.laguerre import LaguerreBasis, validate_count
 from zmpwalk.control.lmpc import (
     DEFAULT_R,
-    STABILITY_LIMIT,
-    closed_loop_matrix,
-    embedded_integrator,
-    prediction_matrices,
-    unconstrained_gains,
+    LaguerreMPC,
     validate_model,
     validate_weight,
     validate_window,
@@ -192,33 +187,24 @@ class ConstrainedLaguerreMPC:
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
         self.model = model
-        self.horizon = validate_count(horizon, "horizon")
-        self.basis = LaguerreBasis(alpha, n)
-        self.n = self.basis.n
-        self.alpha = self.basis.alpha
-        self.r = validate_weight(r)
+        # one axis's unconstrained design (eqs. 17-27; validates horizon, n, alpha, r and
+        # rejects an unstable nominal loop); both axes share it
+        axis = LaguerreMPC(model, horizon, n, alpha, r)
+        self.horizon, self.basis, self.n, self.alpha, self.r = (
+            axis.horizon, axis.basis, axis.n, axis.alpha, axis.r
+        )
         self.foot_size = _validate_foot_size(foot_size)
         self.solver_name = solver
         self.slack_weight = validate_weight(slack_weight, "slack_weight")
 
         np_, nb = self.horizon, self.n
-        self.Ae, self.be, self.ce = embedded_integrator(model)
-        self.T, self.Phi = prediction_matrices(self.Ae, self.be, self.ce, self.basis, np_)
-        h_axis = self.Phi.T @ self.Phi + self.r * np.eye(nb)
+        self.Ae, self.be, self.ce = axis.Ae, axis.be, axis.ce
+        self.T, self.Phi = axis.T, axis.Phi
         self.H = np.zeros((2 * nb, 2 * nb))
-        self.H[:nb, :nb] = h_axis
-        self.H[nb:, nb:] = h_axis
-        self.gain, _kz, kx = unconstrained_gains(self.Phi, self.T, self.r, self.basis.L0)
-        self.spectral_radius = float(
-            np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(self.Ae, self.be, kx))))
-        )
-        if not self.spectral_radius < STABILITY_LIMIT:
-            raise ValueError(
-                f"r={self.r:g}, alpha={self.alpha:g}, n={self.n}, horizon={self.horizon} give an "
-                f"unstable closed loop on the nominal model (spectral radius "
-                f"{self.spectral_radius:.6f} >= 1): increase r, or increase alpha or n "
-                "(see docs/lmpc.md for the stable range)"
-            )
+        self.H[:nb, :nb] = axis.H
+        self.H[nb:, nb:] = axis.H
+        self.gain = axis.gain
+        self.spectral_radius = axis.spectral_radius
         # Precomputed maps, per axis (rows of (2, .) arrays):
         #   d   = T x_e - Z_ref = [x(k), x(k-1)] @ map_d - Z_ref   (eqs. 17, 25), with
         #         x_e = [x(k) - x(k-1); c^T x(k)]
@@ -245,7 +231,7 @@ class ConstrainedLaguerreMPC:
         # then the identity (daqp skips the factorisation and the products with R^-1 when the
         # rows change), and M is built like A_c from Phi R_b^-1. Same QP, same multipliers and
         # objective value (eq. 28).
-        r_b = np.linalg.cholesky(2.0 * h_axis).T
+        r_b = np.linalg.cholesky(2.0 * axis.H).T
         self._r_b_inv = np.linalg.inv(r_b)  # upper triangular
         self._r_b_inv_t = np.ascontiguousarray(self._r_b_inv.T)
         self._r_b_t = np.ascontiguousarray(r_b.T)
