@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from zmpwalk.robot.actuation import ActuationCorrection, damped_error
+from zmpwalk.nao.actuation import ActuationCorrection, damped_error
 
 
 def _pose(rotvec, pos):

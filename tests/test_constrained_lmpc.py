@@ -7,15 +7,15 @@ import pytest
 from scipy.optimize import linprog
 
 from zmpwalk.control import ConstrainedLaguerreMPC, LaguerreMPC, solve_qp
-from zmpwalk.control._qp_study import (
+from zmpwalk.control.qp import QPResult
+from zmpwalk.model import CartTable
+from zmpwalk.sim import reference_window
+from zmpwalk.sim.scenarios import (
     lateral_push_scenario,
     run_constrained,
     run_unconstrained,
     walking_reference,
 )
-from zmpwalk.control.qp import QPResult
-from zmpwalk.model import CartTable
-from zmpwalk.sim import reference_window
 
 MODEL = CartTable()
 HALF = np.array([0.08, 0.045])  # default foot_size / 2
@@ -187,7 +187,7 @@ def test_last_resort_is_the_unconstrained_optimum(monkeypatch):
 @pytest.mark.slow
 def test_tracks_at_least_as_well_as_preview_with_half_the_peak_jerk_under_a_push():
     pytest.importorskip("zmpwalk.control.preview")
-    from zmpwalk.control._qp_study import run_preview
+    from zmpwalk.sim.scenarios import run_preview
 
     ref, pushes = lateral_push_scenario(turn=0.0, force=8.0)
     lmpc = run_constrained(ref, ConstrainedLaguerreMPC(MODEL), pushes)

@@ -46,7 +46,7 @@ def assert_reachable(support: Footstep, target: Footstep, cfg: GaitConfig = CFG)
 
 def test_nao_geometry_matches_the_parameter_file():
     data = json.loads(
-        resources.files("zmpwalk.robot").joinpath("data/nao_parameters.json").read_text()
+        resources.files("zmpwalk.nao").joinpath("data/nao_parameters.json").read_text()
     )
     left = data["sole"]["left"]
     assert CFG.sole_length == pytest.approx(left["x_max"] - left["x_min"])

@@ -5,9 +5,9 @@ import pytest
 import scipy.signal
 
 from zmpwalk.control import InverseSystem, PreviewController
-from zmpwalk.control._lq import ackermann
 from zmpwalk.control.inverse_system import DEFAULT_POLES, inverse_system_matrices
 from zmpwalk.model import CartTable
+from zmpwalk.model.lq import ackermann
 from zmpwalk.sim import CartTableSim, reference_window, simulate
 
 

@@ -12,8 +12,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from zmpwalk.robot import kinematics as kin
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics as kin
 
 SIDES = ("left", "right")
 LIMITS = {s: np.array([nao.JOINT_LIMITS[n] for n in nao.LEG_JOINTS[s]]) for s in SIDES}

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from zmpwalk.robot import kinematics as kin
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics as kin
 
 
 def _com_from_link_poses(model: kin.BodyModel, q) -> np.ndarray:

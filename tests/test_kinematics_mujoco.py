@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from zmpwalk.robot import kinematics as kin
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics as kin
 
 SIDES = ("left", "right")
 ANKLE_SITE = {"left": "l_ankle_site", "right": "r_ankle_site"}
@@ -276,8 +276,8 @@ def test_mass_variant_and_extra_mass_shift_the_com_as_mujoco_does():
 
 
 def test_against_zmpwalk_simulation_model():
-    """The project's own MuJoCo NAO (zmpwalk.robot.mjcf) agrees with the kinematics too."""
-    from zmpwalk.robot import mjcf
+    """The project's own MuJoCo NAO (zmpwalk.sim.mujoco.mjcf) agrees with the kinematics too."""
+    from zmpwalk.sim.mujoco import mjcf
 
     model = mjcf.load_model()
     data = mujoco.MjData(model)

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from zmpwalk.control import LaguerreBasis, LaguerreMPC
-from zmpwalk.control._qp_study import run_unconstrained, walking_reference
 from zmpwalk.control.lmpc import closed_loop_spectral_radius
 from zmpwalk.model import CartTable
+from zmpwalk.sim.scenarios import run_unconstrained, walking_reference
 
 MODEL = CartTable()
 

@@ -7,13 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from zmpwalk.robot import nao
-from zmpwalk.robot.config import RobotConfig, SensorConfig
-from zmpwalk.robot.disturbances import Push, constant_push
-from zmpwalk.robot.interface import Robot, SensorFrame
-from zmpwalk.robot.mujoco_nao import MujocoNao
-from zmpwalk.robot.posture import JOINT_INDEX, crouch_posture
-from zmpwalk.robot.sensors import FSR_XY_IN_FOOT
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.interface import Robot, SensorFrame
+from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
+from zmpwalk.sim.mujoco.disturbances import Push, constant_push
+from zmpwalk.sim.mujoco.robot import MujocoNao
+from zmpwalk.sim.mujoco.sensors import FSR_XY_IN_FOOT
 
 IDEAL = SensorConfig(profile="ideal")
 G = 9.81
@@ -325,7 +326,7 @@ def test_reset_and_bad_arguments():
 
 
 def test_render_frame_and_video(tmp_path):
-    from zmpwalk.robot.video import VideoWriter
+    from zmpwalk.sim.mujoco.video import VideoWriter
 
     robot = MujocoNao(sensor_cfg=IDEAL)
     path = tmp_path / "clip.mp4"

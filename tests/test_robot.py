@@ -8,18 +8,20 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zmpwalk.robot import mjcf, nao
-from zmpwalk.robot.config import RobotConfig, SensorConfig
-from zmpwalk.robot.disturbances import Push, constant_push, parse_push
-from zmpwalk.robot.posture import (
-    JOINT_INDEX,
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.posture import (
     com_height_of_bend,
     crouch_bend,
     crouch_posture,
     default_posture,
     posture_from_mapping,
 )
-from zmpwalk.robot.sensors import (
+from zmpwalk.settings import ConfigError
+from zmpwalk.sim.mujoco import mjcf
+from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
+from zmpwalk.sim.mujoco.disturbances import Push, constant_push, parse_push
+from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,
     RawReadings,
@@ -29,7 +31,6 @@ from zmpwalk.robot.sensors import (
     distribute_to_fsrs,
     fsr_cop,
 )
-from zmpwalk.settings import ConfigError
 
 README_MASS = 5.3054
 README_COM = np.array([0.02118, 0.0, -0.03555])

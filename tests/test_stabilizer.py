@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from zmpwalk.robot import nao
-from zmpwalk.robot.stabilizer import BalanceStabilizer, ankle_offsets, torso_tilt
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.stabilizer import BalanceStabilizer, ankle_offsets, torso_tilt
 
 _angle = st.floats(-0.5, 0.5)
 
@@ -101,8 +101,8 @@ def test_paper_feedback_stands_only_with_the_stabilizer_and_the_paper_command():
     ``A x_est + b u``, and falls with the model integrator as the command (docs/walking.md)."""
     from zmpwalk.config import config_from_mapping
     from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
 
     def fell(**engine):
         cfg = config_from_mapping(

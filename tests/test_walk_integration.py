@@ -7,7 +7,7 @@ from zmpwalk.cli import main
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.run import run_walk
 from zmpwalk.engine.runlog import read_log
-from zmpwalk.robot.disturbances import parse_push
+from zmpwalk.sim.mujoco.disturbances import parse_push
 
 pytestmark = pytest.mark.slow
 

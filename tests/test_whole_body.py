@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from zmpwalk.robot import kinematics
-from zmpwalk.robot.posture import LEG_INDEX, crouch_posture
-from zmpwalk.robot.whole_body import WholeBodyIK, pose_matrix, yaw_rotation
+from zmpwalk.nao import kinematics
+from zmpwalk.nao.description import LEG_INDEX
+from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix, yaw_rotation
 
 
 def _feet(dx=0.0, yaw=0.0, lift=0.0):

@@ -19,8 +19,8 @@ from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
 from zmpwalk.model.config import ModelConfig
-from zmpwalk.robot.config import RobotConfig, SensorConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
+from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 
 __all__ = ["Config", "ConfigError", "load_config", "config_from_mapping", "config_to_mapping"]
 

@@ -41,8 +41,8 @@ def bench_config(steps: int):
 
 def _start(cfg):
     from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
 
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0)
@@ -124,8 +124,8 @@ def time_physics(calls: int, warmup: int = 10) -> dict:
     """``MujocoNao.step()`` with the joint targets held at the standing posture."""
     cfg = bench_config(1)
     from zmpwalk.engine.walk import standing_posture
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
 
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0)

@@ -3,7 +3,7 @@
 :func:`record_walking_run` runs the constrained Laguerre LMPC (exact solver, the paper's sizes:
 Np = 100, N = 15 per axis, alpha = 0.8, 2 Np = 200 two-sided rows = the paper's 400 one-sided
 rows, eq. 29) in closed loop on the model-level Cart-and-Table simulator over the walking scenario
-of the penalty-vs-exact study (:func:`zmpwalk.control._qp_study.gap_scenario`: 14 turning steps
+of the penalty-vs-exact study (:func:`zmpwalk.sim.scenarios.gap_scenario`: 14 turning steps
 and a push every 0.4-0.6 s), and records every tick's input: the states of both axes, the
 reference and orientation windows. Replaying those inputs to a fresh controller reproduces the
 same QPs tick by tick (a QP depends only on ``x(k)``, ``x(k-1)``, the windows), so every
@@ -227,7 +227,7 @@ def record_walking_run(
     ``turn``: turn per step [rad]; the study's 0.08 by default, 0 for a straight walk (same
     steps, same pushes: the constraint matrix then never changes).
     """
-    from zmpwalk.control._qp_study import gap_scenario, walking_reference
+    from zmpwalk.sim.scenarios import gap_scenario, walking_reference
 
     cfg = cfg or LMPCConfig()
     if cfg.solver != "exact":
@@ -277,7 +277,7 @@ def record_walking_run(
         states=states, zref_x=windows[0], zref_y=windows[1], theta=windows[2], d=d,
         solved=solved, active=n_active > 0, n_active=n_active, cost=cost, statuses=statuses,
         description=(
-            f"gap_scenario (zmpwalk.control._qp_study): 14 steps of 0.5 s turning {turn:g} rad, "
+            f"gap_scenario (zmpwalk.sim.scenarios): 14 steps of 0.5 s turning {turn:g} rad, "
             f"pushes 9-14 N for 0.1 s every 0.4-0.6 s, model-level Cart-and-Table simulator; "
             f"{n} ticks, "
             f"{int(solved.sum())} with a QP, {int((n_active > 0).sum())} with active rows "

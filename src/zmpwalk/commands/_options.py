@@ -37,8 +37,10 @@ def base_config(path: str | None) -> Config:
 
 
 def parse_pushes(texts) -> list:
-    """``--push`` texts -> :class:`~zmpwalk.robot.disturbances.Push` (``ValueError`` naming it)."""
-    from zmpwalk.robot.disturbances import parse_push
+    """``--push`` texts -> :class:`~zmpwalk.sim.mujoco.disturbances.Push` objects.
+
+    Raises ``ValueError`` naming the bad text."""
+    from zmpwalk.sim.mujoco.disturbances import parse_push
 
     pushes = []
     for text in texts:

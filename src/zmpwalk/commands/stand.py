@@ -82,9 +82,9 @@ def run(args: argparse.Namespace) -> int:
     if args.ground:
         cfg = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, ground=args.ground))
 
-    from zmpwalk.robot import nao
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
+    from zmpwalk.nao import description as nao
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
                       viewer=args.viewer)
     video = None
     if args.video:
-        from zmpwalk.robot.video import VideoWriter
+        from zmpwalk.sim.mujoco.video import VideoWriter
 
         video = VideoWriter(out / "stand.mp4")
 

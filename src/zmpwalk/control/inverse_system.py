@@ -29,7 +29,7 @@ about 1200 m/s^3 per metre of ``z_aux`` (23 m/s^3 for 2 cm, below the preview co
 jerk when stepping). Slower poles ``(0.90, 0.92, 0.94)`` give 0.52 s, 38 % and 480 m/s^3 per
 metre; much faster ones (e.g. 0.6) settle in 0.2 s but undershoot by more than 100 %. The poles
 are distinct so that the test can check them against ``scipy.signal.place_poles``;
-:func:`zmpwalk.control._lq.ackermann` places them (it also accepts repeated poles).
+:func:`zmpwalk.model.lq.ackermann` places them (it also accepts repeated poles).
 
 Equilibrium. Eq. 10 as printed, ``z~_aux = z_aux - K_inv^T x_inv``, has the steady-state gain
 ``1 / (1 + K_inv[0])`` (the inverse system settles at ``x_inv = [s, 0, 0]``, a CoM at rest
@@ -50,8 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.control._lq import ackermann, spectral_radius
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.model.lq import ackermann, spectral_radius
 
 __all__ = ["DEFAULT_POLES", "InverseSystemMatrices", "inverse_system_matrices", "InverseSystem"]
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.control._lq import dlqr, spectral_radius, weight_matrix
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.model.lq import dlqr, spectral_radius, weight_matrix
 
 __all__ = ["PreviewGains", "preview_gains", "PreviewController"]
 

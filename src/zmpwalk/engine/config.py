@@ -22,7 +22,7 @@ runs open loop next to the estimate and walks fall within 1-3 s (docs/walking.md
 ``feedback_gain = 1`` this is the paper's ``A x_est + b u`` (the IK target is one model step
 ahead of the estimate).
 
-``stabilizer_*``: a balance damping inner loop (:mod:`zmpwalk.robot.stabilizer`): the support
+``stabilizer_*``: a balance damping inner loop (:mod:`zmpwalk.nao.stabilizer`): the support
 ankle's pitch/roll targets get ``k_gyro * torso rate + k_tilt * torso tilt error`` from the IMU.
 It damps the body's ~1.7 Hz lean on the compliant ankle servos. Measured (docs/walking.md): with
 ``command_from = "controlled"``, ``feedback_gain = 1``, gyro (0.03, 0.03) and tilt (1, 1) the

@@ -141,7 +141,7 @@ def distance_outside(point, polygon) -> float:
 class SupportCheck:
     """Is the true ZMP inside the true support polygon? One call per logged tick.
 
-    ``check(truth)`` takes a :class:`~zmpwalk.robot.interface.GroundTruth` (``zmp``,
+    ``check(truth)`` takes a :class:`~zmpwalk.nao.interface.GroundTruth` (``zmp``,
     ``force_*``, ``foot_pos_*``, ``foot_rot_*``) and returns ``(outside, distance)``: ``outside``
     is 1.0 if the ZMP is more than ``margin`` outside the convex hull of the soles in contact,
     0.0 if not, NaN when no foot is in contact (normal force <= ``force_threshold``) or the

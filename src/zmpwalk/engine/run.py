@@ -22,7 +22,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Iterable
@@ -38,7 +37,7 @@ from zmpwalk.engine import metrics as walk_metrics
 from zmpwalk.engine.progress import Progress
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.engine.walk import LOG_COLUMNS
-from zmpwalk.robot.disturbances import Push
+from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
@@ -159,14 +158,9 @@ def run_walk(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
-    if video and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        # offscreen rendering; MuJoCo reads it at `import mujoco` (importing zmpwalk.robot already
-        # sets it when headless, and MujocoNao.render_frame switches to EGL if mujoco came first)
-        os.environ.setdefault("MUJOCO_GL", "egl")
-
     from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
 
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
@@ -272,7 +266,7 @@ def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_b
 
 
 def _video_writer(path: Path):
-    from zmpwalk.robot.video import VideoWriter
+    from zmpwalk.sim.mujoco.video import VideoWriter
 
     return VideoWriter(path)
 

@@ -4,7 +4,7 @@ Each tick ``k``:
 
 1. read the robot's sensors (encoders, FSRs, IMU) — delayed, noisy and biased as configured;
 2. map the encoder CoM (eq. 11) and the FSR ZMP into the walk's world frame by legged odometry
-   (:mod:`zmpwalk.robot.odometry`);
+   (:mod:`zmpwalk.nao.odometry`);
 3. take the estimated CoM state from the estimator chain (FSR-delay Kalman filter and the
    bias-augmented observer, eqs. 37-39, :class:`zmpwalk.estimation.EstimatorChain`);
 4. run the chosen controller on that state with the gait's reference window ``[k, k + Np]``
@@ -16,7 +16,7 @@ Each tick ``k``:
    for the next tick from the gait (swing trajectory of section V);
 7. solve the whole-body IK (torso placement + analytical leg IK) with the actuation-error
    correction (section VI), add the balance stabilizer's IMU feedback to the support ankle
-   (:mod:`zmpwalk.robot.stabilizer`, off by default) and command the joints; step the robot.
+   (:mod:`zmpwalk.nao.stabilizer`, off by default) and command the joints; step the robot.
 
 The engine only wires the packages together; the maths lives in ``model``, ``control``,
 ``estimation``, ``gait`` and ``robot``.
@@ -34,12 +34,12 @@ from zmpwalk.engine.controllers import build_controller
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.model.cart_table import CartTable
-from zmpwalk.robot import kinematics
-from zmpwalk.robot.actuation import ActuationCorrection
-from zmpwalk.robot.interface import Robot
-from zmpwalk.robot.odometry import encoder_com_level, level_to_world_offset
-from zmpwalk.robot.stabilizer import BalanceStabilizer
-from zmpwalk.robot.whole_body import WholeBodyIK, pose_matrix
+from zmpwalk.nao import kinematics
+from zmpwalk.nao.actuation import ActuationCorrection
+from zmpwalk.nao.interface import Robot
+from zmpwalk.nao.odometry import encoder_com_level, level_to_world_offset
+from zmpwalk.nao.stabilizer import BalanceStabilizer
+from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
 __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
 
@@ -89,12 +89,12 @@ def standing_posture(cfg: Config, base_posture: np.ndarray) -> np.ndarray:
 
 
 class WalkEngine:
-    """The 100 Hz walking loop on a :class:`~zmpwalk.robot.interface.Robot`.
+    """The 100 Hz walking loop on a :class:`~zmpwalk.nao.interface.Robot`.
 
     Args:
         cfg: the whole configuration (controller, gait, estimation, engine switches).
         robot: the robot to drive, standing in its initial posture with the feet's midpoint at
-            the walk frame's origin (as :class:`~zmpwalk.robot.mujoco_nao.MujocoNao` starts).
+            the walk frame's origin (as :class:`~zmpwalk.sim.mujoco.robot.MujocoNao` starts).
         base_posture: the robot's initial joint angles (26,); arms and head keep them.
     """
 

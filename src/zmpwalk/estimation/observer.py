@@ -11,7 +11,7 @@ state (eqs. 37-39): ``x~ = [c, c_dot, c_ddot, z_bias]``, ``A~ = blkdiag(A, 1)``,
 ``b~ = [b; 0]``, ``C~_m = [[1, 0, 0, 0], [1, 0, -hc/g, 1]]``.
 
 Gain design. ``L_obs`` is the transposed LQR gain of the dual system ``(Phi^T, C_m^T, Q, R)``
-(:func:`zmpwalk.control._lq.dual_lqr_observer_gain`), i.e. the steady-state Kalman predictor gain
+(:func:`zmpwalk.model.lq.dual_lqr_observer_gain`), i.e. the steady-state Kalman predictor gain
 for process covariance ``Q`` and measurement covariance ``R``. The paper designs it on
 ``Phi = A - b Gx^T`` (eq. 12's text), but its observer predicts with ``A`` and the true input, so
 the estimation error obeys ``e(k+1) = (A - L_obs C_m) e(k)`` whatever the controller: only a design
@@ -41,8 +41,8 @@ import math
 
 import numpy as np
 
-from zmpwalk.control._lq import dual_lqr_observer_gain, spectral_radius, weight_matrix
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.model.lq import dual_lqr_observer_gain, spectral_radius, weight_matrix
 
 __all__ = [
     "LuenbergerObserver",

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from zmpwalk.control._qp_study import run_unconstrained, walking_reference
 from zmpwalk.control.lmpc import LaguerreMPC
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.sim.scenarios import run_unconstrained, walking_reference
 
 __all__ = ["scenario", "make"]
 

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from zmpwalk.control._qp_study import run_constrained, walking_reference
 from zmpwalk.control.constrained_lmpc import ConstrainedLaguerreMPC
 from zmpwalk.model.cart_table import CartTable
 from zmpwalk.sim import Disturbance
+from zmpwalk.sim.scenarios import run_constrained, walking_reference
 
 __all__ = ["scenario", "make"]
 

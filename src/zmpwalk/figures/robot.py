@@ -28,7 +28,7 @@ from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.plots import plot_bias, plot_zmp_axis
 from zmpwalk.engine.run import run_walk
 from zmpwalk.engine.runlog import read_log
-from zmpwalk.robot.disturbances import constant_push
+from zmpwalk.sim.mujoco.disturbances import constant_push
 
 __all__ = ["make_fig11", "make_fig12", "make_fig13", "make_fig14", "walk_config"]
 

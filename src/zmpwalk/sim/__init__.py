@@ -1,4 +1,7 @@
-"""Simulators: the model-level Cart-and-Table bench (and the MuJoCo NAO, in ``zmpwalk.robot``)."""
+"""Simulators: the model-level Cart-and-Table bench and its scenarios, and the MuJoCo NAO.
+
+The MuJoCo backend is the subpackage :mod:`zmpwalk.sim.mujoco` (optional: ``zmpwalk[sim]``).
+"""
 
 from zmpwalk.sim.cart_table_sim import (
     CartTableSim,

@@ -1,7 +1,7 @@
 """The robot interface a controller talks to: read sensors, write joint targets, step.
 
 A controller sees only :class:`Robot` and :class:`SensorFrame`, so a real-robot backend can
-replace the MuJoCo one (:class:`zmpwalk.robot.mujoco_nao.MujocoNao`) without touching it.
+replace the MuJoCo one (:class:`zmpwalk.sim.mujoco.robot.MujocoNao`) without touching it.
 Ground truths (:class:`GroundTruth`) exist in simulation only, for metrics; they are kept out of
 the sensor frame.
 
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = ["Robot", "SensorFrame", "GroundTruth", "JointTargets"]
 
@@ -74,16 +74,12 @@ class SensorFrame:
     def joint(self, name: str) -> float:
         """Encoder reading of one joint by name."""
         try:
-            return float(self.q[_JOINT_INDEX[name]])
+            return float(self.q[nao.JOINT_INDEX[name]])
         except KeyError:
             allowed = ", ".join(nao.JOINT_NAMES)
             raise ValueError(f"unknown joint {name!r} (allowed: {allowed})") from None
 
 
-_JOINT_INDEX = {n: i for i, n in enumerate(nao.JOINT_NAMES)}
-_LEG_INDEX = {
-    side: np.array([_JOINT_INDEX[n] for n in names]) for side, names in nao.LEG_JOINTS.items()
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,6 +175,6 @@ class Robot(abc.ABC):
         HipPitch, KneePitch, AnklePitch, AnkleRoll); the other joints keep their targets.
         NAO has one hip yaw-pitch motor: ``RHipYawPitch`` follows ``left[0]``."""
         q = self.targets.copy()
-        q[_LEG_INDEX["left"]] = left
-        q[_LEG_INDEX["right"]] = right
+        q[nao.LEG_INDEX["left"]] = left
+        q[nao.LEG_INDEX["right"]] = right
         self.command(q)

@@ -7,7 +7,7 @@ The model:
   so the geometry never changes the mass properties), joint axis, origin and range;
 - ``RHipYawPitch`` slaved to ``LHipYawPitch`` by a joint equality (one physical motor) and a single
   actuator on ``LHipYawPitch``: 25 position servos (kp, kv, torque limit of
-  :class:`~zmpwalk.robot.config.RobotConfig`) with armature = rotor inertia x gear ratio^2;
+  :class:`~zmpwalk.sim.mujoco.config.RobotConfig`) with armature = rotor inertia x gear ratio^2;
 - primitive geometry only: B-Human's collision primitives as visual geoms (no contacts), and
   for each foot a collision box of the sole rectangle (``SOLE_SIZE``, centred at
   ``SOLE_OFFSET_IN_ANKLE``, bottom face on the sole plane): only feet touch the ground;
@@ -24,8 +24,8 @@ import xml.etree.ElementTree as ET
 import mujoco
 import numpy as np
 
-from zmpwalk.robot import nao
-from zmpwalk.robot.config import RobotConfig
+from zmpwalk.nao import description as nao
+from zmpwalk.sim.mujoco.config import RobotConfig
 
 __all__ = [
     "build_mjcf",

@@ -3,7 +3,7 @@
 The cart-table controllers produce a CoM trajectory and the gait produces the feet; the joints
 come from placing the torso so that the whole-body CoM (from the joint angles, eq. 11's
 kinematic model) lands on the target, then solving both legs in closed form
-(:func:`zmpwalk.robot.kinematics.solve_legs`). Because the CoM in the torso frame depends on the
+(:func:`zmpwalk.nao.kinematics.solve_legs`). Because the CoM in the torso frame depends on the
 leg angles, the torso placement is refined by fixed-point iteration, warm-started from the
 previous tick's posture: the CoM offset changes little in 10 ms, so one iteration per tick keeps
 the CoM within a fraction of a millimetre of its target (``tests/test_whole_body.py``).
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.robot import kinematics, nao
-from zmpwalk.robot.posture import LEG_INDEX
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics
 
 __all__ = ["WholeBodyIK", "PostureSolution", "pose_matrix", "yaw_rotation", "inverse_pose"]
 
@@ -84,8 +84,8 @@ class WholeBodyIK:
         self.iterations = iterations
         self.torso_pitch = float(torso_pitch)
         self.body = body or kinematics.BodyModel()
-        self._left = LEG_INDEX["left"]
-        self._right = LEG_INDEX["right"]
+        self._left = nao.LEG_INDEX["left"]
+        self._right = nao.LEG_INDEX["right"]
 
     def solve(
         self,
@@ -107,7 +107,7 @@ class WholeBodyIK:
         raising, so the loop never stops on a transient. ``check`` computes the CoM reached
         by the returned posture (one more CoM evaluation, ~0.1 ms); otherwise ``com_error`` is
         NaN. ``correct(side, T) -> T``, if given, adjusts each foot's torso-frame target before
-        the leg IK (the actuation-error correction of :mod:`zmpwalk.robot.actuation`).
+        the leg IK (the actuation-error correction of :mod:`zmpwalk.nao.actuation`).
 
         ``swing`` and ``measured_torso`` (4x4, world): place the swing foot relative to the
         torso pose the sensors measure instead of the commanded one. Under compliant servos the

@@ -1,20 +1,21 @@
-"""The MuJoCo backend of :class:`~zmpwalk.robot.interface.Robot`: a simulated NAO H25 V5.
+"""The MuJoCo backend of :class:`~zmpwalk.nao.interface.Robot`: a simulated NAO H25 V5.
 
 Physics runs at ``RobotConfig.physics_dt`` (1 kHz, ``implicitfast``); each :meth:`MujocoNao.step`
 advances one control period (10 ms = 10 physics steps) with the servo targets held constant
 (zero-order hold, as NAO's 100 Hz joint commands), then reads the sensors once.
 
-Servos (:mod:`zmpwalk.robot.mjcf`): MuJoCo position actuators, torque ``kp (q* - q) - kv q_dot``
-clipped to the joint's torque limit. Commanded targets are clipped to the joint range and their
+Servos (:mod:`zmpwalk.sim.mujoco.mjcf`): MuJoCo position actuators, torque
+``kp (q* - q) - kv q_dot`` clipped to the joint's torque limit. Commanded targets are clipped to the
+joint range and their
 rate to the joint's ``velocity_limit`` (json: the motors' no-load speed): a target moves at most
 ``velocity_limit * control_dt`` per tick. ``RHipYawPitch`` has no servo of its own: it is slaved
 to ``LHipYawPitch`` (one motor on NAO, as NAOqi, a target for it is replaced by the left one).
 
 FSRs: the ground contact forces on each foot box are reduced to the foot's normal load and CoP,
-then distributed onto its 4 FSRs (:func:`zmpwalk.robot.sensors.distribute_to_fsrs`, rigid sole on
-4 compression-only springs), so the FSRs' CoP equals the contact CoP whenever it lies within
+then distributed onto its 4 FSRs (:func:`zmpwalk.sim.mujoco.sensors.distribute_to_fsrs`, rigid
+sole on 4 compression-only springs), so the FSRs' CoP equals the contact CoP whenever it lies within
 their hull. The IMU uses MuJoCo's accelerometer, gyro and frame-orientation sensors at the json's
-torso IMU position. :class:`~zmpwalk.robot.sensors.SensorModel` then applies the profile.
+torso IMU position. :class:`~zmpwalk.sim.mujoco.sensors.SensorModel` then applies the profile.
 """
 
 from __future__ import annotations
@@ -28,12 +29,14 @@ from collections.abc import Iterable, Mapping
 import mujoco
 import numpy as np
 
-from zmpwalk.robot import mjcf, nao
-from zmpwalk.robot.config import RobotConfig, SensorConfig
-from zmpwalk.robot.disturbances import Push
-from zmpwalk.robot.interface import GroundTruth, JointTargets, Robot, SensorFrame
-from zmpwalk.robot.posture import JOINT_INDEX, crouch_posture
-from zmpwalk.robot.sensors import (
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
+from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.mujoco import mjcf
+from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
+from zmpwalk.sim.mujoco.disturbances import Push
+from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,
     RawReadings,
@@ -47,21 +50,6 @@ SIDES = ("left", "right")
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
-def _use_egl_if_headless() -> None:
-    """Offscreen rendering without a display needs EGL. ``zmpwalk.robot`` sets ``MUJOCO_GL=egl``
-    in that case, but only if it is imported before ``mujoco``; otherwise switch MuJoCo's
-    renderer to its EGL context here."""
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return
-    from mujoco.rendering.classic import gl_context
-
-    if getattr(gl_context, "_MUJOCO_GL", "") in ("egl", "osmesa"):
-        return
-    from mujoco.egl import GLContext
-
-    gl_context.GLContext = GLContext
-
-
 class MujocoNao(Robot):
     """Simulated NAO behind the :class:`Robot` interface (plus simulation-only ground truth).
 
@@ -71,7 +59,7 @@ class MujocoNao(Robot):
         posture: initial joint angles (26,) in ``JOINT_NAMES`` order, also the initial servo
             targets; default: the crouch with the CoM 0.26 m high (:func:`crouch_posture`).
             The robot starts upright, both soles on z = 0, the feet's midpoint at the origin.
-        disturbances: pushes (:class:`~zmpwalk.robot.disturbances.Push`) on the torso.
+        disturbances: pushes (:class:`~zmpwalk.sim.mujoco.disturbances.Push`) on the torso.
         viewer: open ``mujoco.viewer`` (passive) if a display is available.
     """
 
@@ -337,8 +325,14 @@ class MujocoNao(Robot):
         if r is None or r.width != width or r.height != height:
             if r is not None:
                 r.close()
-            _use_egl_if_headless()
-            self._renderer = r = mujoco.Renderer(self.model, height=height, width=width)
+            try:
+                self._renderer = r = mujoco.Renderer(self.model, height=height, width=width)
+            except Exception as exc:  # noqa: BLE001 - no OpenGL context: say how to get one
+                self._renderer = None
+                raise RuntimeError(
+                    f"MuJoCo cannot render offscreen (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
+                    f"{exc}); headless rendering needs MUJOCO_GL=egl set before mujoco is imported"
+                ) from exc
             cam = mujoco.MjvCamera()
             cam.type = mujoco.mjtCamera.mjCAMERA_FREE
             cam.distance, cam.azimuth, cam.elevation = 1.1, 135.0, -15.0

@@ -1,6 +1,6 @@
 """NAO H25 V5 constants: THE one place where zmpwalk reads ``nao_parameters.json``.
 
-Every number comes from ``zmpwalk/robot/data/nao_parameters.json`` (NAO H25 V5 from the
+Every number comes from ``zmpwalk/nao/data/nao_parameters.json`` (NAO H25 V5 from the
 ros-naoqi URDF ``NaoH25V50``; SI units; inertia about the link CoM; see its ``sources``).
 Frames: x forward, y left, z up; at zero posture every joint frame is parallel to the torso
 frame. Positions are in metres, angles in radians, masses in kg.
@@ -65,7 +65,7 @@ SIDES = ("left", "right")
 
 @functools.cache
 def _load_frozen() -> str:
-    return resources.files("zmpwalk.robot").joinpath("data/nao_parameters.json").read_text()
+    return resources.files("zmpwalk.nao").joinpath("data/nao_parameters.json").read_text()
 
 
 def load_parameters() -> dict[str, Any]:
@@ -92,6 +92,15 @@ ARM_JOINTS: MappingProxyType = MappingProxyType(
     {"left": tuple("L" + s for s in _ARM_SUFFIXES), "right": tuple("R" + s for s in _ARM_SUFFIXES)}
 )
 HEAD_JOINTS: tuple[str, ...] = ("HeadYaw", "HeadPitch")
+
+JOINT_INDEX: MappingProxyType = MappingProxyType({n: i for i, n in enumerate(JOINT_NAMES)})
+"""Joint name -> index in :data:`JOINT_NAMES` (the order of every 26-vector of joint angles)."""
+LEG_INDEX: MappingProxyType = MappingProxyType(
+    {side: np.array([JOINT_INDEX[n] for n in names]) for side, names in LEG_JOINTS.items()}
+)
+"""Side -> indices (6,) of that leg's joints, :data:`LEG_JOINTS` order (read-only arrays)."""
+for _idx in LEG_INDEX.values():
+    _idx.flags.writeable = False
 
 _JOINTS = [ln["joint"] for ln in _LINKS if ln["joint"]]
 JOINT_LIMITS: MappingProxyType = MappingProxyType(

@@ -26,13 +26,13 @@ import math
 
 import numpy as np
 
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = ["torso_tilt", "ankle_offsets", "BalanceStabilizer"]
 
-_JOINT_INDEX = {n: i for i, n in enumerate(nao.JOINT_NAMES)}
 _ANKLES = {
-    side: (_JOINT_INDEX[names[4]], _JOINT_INDEX[names[5]]) for side, names in nao.LEG_JOINTS.items()
+    side: (nao.JOINT_INDEX[names[4]], nao.JOINT_INDEX[names[5]])
+    for side, names in nao.LEG_JOINTS.items()
 }  # (AnklePitch, AnkleRoll) per side
 
 

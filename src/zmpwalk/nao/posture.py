@@ -1,6 +1,6 @@
 """Joint postures of the NAO: the default (arms down) posture and the crouched walking stance.
 
-A posture is a ``(26,)`` array in :data:`zmpwalk.robot.nao.JOINT_NAMES` order.
+A posture is a ``(26,)`` array in :data:`zmpwalk.nao.description.JOINT_NAMES` order.
 
 Default posture (:func:`default_posture`): head straight; arms hanging down along the body
 (``ShoulderPitch`` = pi/2 turns the forward-pointing zero-posture arm down), abducted by
@@ -9,8 +9,8 @@ straightest limit (``ElbowRoll`` = -+0.0349 rad), wrists and hands 0; legs strai
 
 Crouch (:func:`crouch_posture`): torso upright, feet flat, the legs bent by equal amounts
 ``HipPitch = -a, KneePitch = 2a, AnklePitch = -a``, ``a`` found by bisection on the MuJoCo model so
-that the whole-body CoM is ``com_height`` above the soles. Independent of the analytic IK in
-``zmpwalk.robot.kinematics``.
+that the whole-body CoM is ``com_height`` above the soles (whole-body CoM and sole positions from
+the forward kinematics of :mod:`zmpwalk.nao.kinematics`; no inverse kinematics involved).
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ import functools
 import math
 from collections.abc import Mapping
 
-import mujoco
 import numpy as np
 
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics
 
 __all__ = [
     "ARM_DOWN_POSTURE",
@@ -32,14 +32,8 @@ __all__ = [
     "crouch_posture",
     "crouch_bend",
     "com_height_of_bend",
-    "JOINT_INDEX",
-    "LEG_INDEX",
 ]
 
-JOINT_INDEX: dict[str, int] = {n: i for i, n in enumerate(nao.JOINT_NAMES)}
-LEG_INDEX: dict[str, np.ndarray] = {
-    side: np.array([JOINT_INDEX[n] for n in names]) for side, names in nao.LEG_JOINTS.items()
-}
 
 ARM_DOWN_POSTURE: dict[str, float] = {
     "LShoulderPitch": math.pi / 2,
@@ -63,9 +57,9 @@ def posture_from_mapping(angles: Mapping[str, float], base: np.ndarray | None = 
     if q.shape != (len(nao.JOINT_NAMES),):
         raise ValueError(f"base must have shape ({len(nao.JOINT_NAMES)},), got {q.shape}")
     for name, value in angles.items():
-        if name not in JOINT_INDEX:
+        if name not in nao.JOINT_INDEX:
             raise ValueError(f"unknown joint {name!r} (allowed: {', '.join(nao.JOINT_NAMES)})")
-        q[JOINT_INDEX[name]] = float(value)
+        q[nao.JOINT_INDEX[name]] = float(value)
     return q
 
 
@@ -73,7 +67,7 @@ def default_posture() -> np.ndarray:
     """Head straight, arms down (:data:`ARM_DOWN_POSTURE`), legs straight."""
     q = np.zeros(len(nao.JOINT_NAMES))
     for name, value in ARM_DOWN_POSTURE.items():
-        q[JOINT_INDEX[name]] = value
+        q[nao.JOINT_INDEX[name]] = value
     return q
 
 
@@ -84,8 +78,8 @@ def with_legs(base: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarr
     real robot; the simulated servo follows ``LHipYawPitch`` (see ``MujocoNao.command``).
     """
     q = np.array(base, dtype=float)
-    q[LEG_INDEX["left"]] = left
-    q[LEG_INDEX["right"]] = right
+    q[nao.LEG_INDEX["left"]] = left
+    q[nao.LEG_INDEX["right"]] = right
     return q
 
 
@@ -94,28 +88,14 @@ def _bent_legs(bend: float, base: np.ndarray) -> np.ndarray:
     return with_legs(base, leg, leg)
 
 
-@functools.cache
-def _kinematic_model() -> tuple[mujoco.MjModel, tuple[int, ...], int, tuple[int, int]]:
-    from zmpwalk.robot import mjcf
-
-    model = mjcf.load_model()
-    qadr = tuple(int(model.jnt_qposadr[model.joint(n).id]) for n in nao.JOINT_NAMES)
-    torso = model.body("torso").id
-    soles = (model.site(mjcf.SOLE_SITES["left"]).id, model.site(mjcf.SOLE_SITES["right"]).id)
-    return model, qadr, torso, soles
-
-
 def com_height_of_bend(bend: float, base: np.ndarray | None = None) -> float:
     """Height of the whole-body CoM above the lower sole, torso upright, for the bend ``a``."""
-    model, qadr, torso, soles = _kinematic_model()
-    data = mujoco.MjData(model)
     q = _bent_legs(bend, default_posture() if base is None else base)
-    data.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
-    data.qpos[list(qadr)] = q
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    sole_z = min(data.site_xpos[soles[0]][2], data.site_xpos[soles[1]][2])
-    return float(data.subtree_com[torso][2] - sole_z)
+    com_z = kinematics.com_position(q)[2]
+    sole_z = min(
+        kinematics.leg_fk(side, q[list(nao.LEG_INDEX[side])])[2, 3] for side in nao.SIDES
+    )
+    return float(com_z - sole_z)
 
 
 def crouch_bend(com_height: float, base: np.ndarray | None = None, tol: float = 1e-7) -> float:

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from zmpwalk.robot.whole_body import inverse_pose
+from zmpwalk.nao.whole_body import inverse_pose
 
 __all__ = ["ActuationCorrection", "damped_error"]
 

@@ -3,7 +3,7 @@
 Paper section VI uses the analytical leg inverse kinematics of Kofinas, Orfanoudakis and
 Lagoudakis (2014); the observer of section III measures the CoM from the joint encoders
 (``c_ENC`` of eq. 11). This module provides both, derived here from the chain geometry of
-``nao_parameters.json`` (through :mod:`zmpwalk.robot.nao`).
+``nao_parameters.json`` (through :mod:`zmpwalk.nao.description`).
 
 Frames: x forward, y left, z up; the torso frame is the json's ``torso`` link frame; at zero
 posture every joint frame is parallel to it. Poses are 4x4 homogeneous matrices (rotation matrix
@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = [
     "ANKLE",
@@ -123,7 +123,7 @@ def _check_leg_chain() -> None:
             )
             if not ok:
                 raise RuntimeError(f"nao_parameters.json: leg joint {name} does not match the "
-                                   "chain assumed by zmpwalk.robot.kinematics")
+                                   "chain assumed by zmpwalk.nao.kinematics")
             parent = link["name"]
 
 
@@ -915,7 +915,7 @@ def _default_model() -> BodyModel:
     return _DEFAULT_MODEL
 
 
-_JOINT_INDEX = {name: i for i, name in enumerate(nao.JOINT_NAMES)}
+_JOINT_INDEX = nao.JOINT_INDEX
 
 
 def joint_vector(q) -> np.ndarray:

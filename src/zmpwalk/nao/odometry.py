@@ -1,7 +1,7 @@
 """From the robot's own sensor frame to the walk's world frame (legged odometry).
 
 The sensors give the CoM (from the encoders, eq. 11) and the FSR ZMP in the *level frame*: the
-torso origin with world-parallel axes (see :mod:`zmpwalk.robot.interface`). The walk plan lives
+torso origin with world-parallel axes (see :mod:`zmpwalk.nao.interface`). The walk plan lives
 in a world frame fixed to the ground. Assuming the feet in contact stand where the plan put them
 (the usual legged-odometry assumption; the real robot slips a little and this error is what the
 observer and the bias state absorb), the level-frame origin's world position follows from the
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from zmpwalk.robot.interface import SensorFrame
+from zmpwalk.nao.interface import SensorFrame
 
 __all__ = ["level_to_world_offset", "encoder_com_level"]
 
