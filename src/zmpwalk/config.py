@@ -18,7 +18,7 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
-from zmpwalk.model.config import ModelConfig
+from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 
@@ -30,6 +30,7 @@ class Config:
     """All tunables, with the paper's defaults."""
 
     model: ModelConfig = dataclasses.field(default_factory=ModelConfig)
+    plant: PlantConfig = dataclasses.field(default_factory=PlantConfig)
     preview: PreviewConfig = dataclasses.field(default_factory=PreviewConfig)
     lmpc: LMPCConfig = dataclasses.field(default_factory=LMPCConfig)
     estimation: EstimationConfig = dataclasses.field(default_factory=EstimationConfig)
