@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from zmpwalk.balance.config import BalanceConfig
 from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
@@ -38,6 +39,7 @@ class Config:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
+    balance: BalanceConfig = dataclasses.field(default_factory=BalanceConfig)
 
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:

@@ -50,7 +50,7 @@ class EngineConfig:
     turn: float = param(0.0, ge=-3.0, le=3.0, doc="turn rate command wz [rad/s]")
     steps: int = param(30, ge=1, le=10000, doc="number of steps (the last one closes the feet)")
     feedback_gain: float = param(
-        0.05,
+        1.0,
         ge=0.0,
         le=1.0,
         doc="state the controllers act on: x_cmd + gain (x_est - x_cmd); 1 = the estimate (paper)",

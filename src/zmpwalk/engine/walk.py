@@ -24,11 +24,13 @@ The engine only wires the packages together; the maths lives in ``model``, ``con
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
 import numpy as np
 
+from zmpwalk.balance import BalanceLayer
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.estimation.observer import EstimatorChain
@@ -104,8 +106,13 @@ class WalkEngine:
         eng = cfg.engine
         self.model = CartTable.from_config(cfg.model)
         self.controller = build_controller(eng.controller, self.model, cfg)
+        gait = cfg.gait
+        if cfg.balance.enabled and cfg.balance.step_adjustment:  # room for both corrections
+            gait = dataclasses.replace(
+                gait, step_correction_max=gait.step_correction_max + cfg.balance.step_max
+            )
         self.planner = FootstepPlanner(
-            cfg.gait, eng.steps, (eng.speed, eng.lateral, eng.turn), ts=cfg.model.ts
+            gait, eng.steps, (eng.speed, eng.lateral, eng.turn), ts=cfg.model.ts
         )
         self.clip_messages = [c.message() for c in self.planner.plan.command_clips if c.clipped]
         self.estimator = EstimatorChain(self.model, cfg.estimation)
@@ -130,6 +137,16 @@ class WalkEngine:
         self.u = np.zeros(2)
         self._kappa = cfg.engine.feedback_gain
         self._command_from_controlled = cfg.engine.command_from == "controlled"
+        self.balance = None
+        self._last_shift = None
+        self._kappa_plan = self._kappa
+        if cfg.balance.enabled:
+            self.balance = BalanceLayer(
+                cfg.balance, cfg.plant.delay_s, cfg.model.com_height, cfg.model.gravity,
+                cfg.model.ts, self.body.total_mass,
+                (0.5 * cfg.gait.sole_length, 0.5 * cfg.gait.sole_width),
+            )  # fmt: skip
+            self._kappa_plan = self._kappa * cfg.balance.plan_feedback
 
     @property
     def plan(self):
@@ -172,6 +189,28 @@ class WalkEngine:
 
         return correct
 
+    def _correct_step(self, k: int, fs, window) -> None:
+        """Move the swinging foot: eq. 36 on the predicted ZMP error (``gait.step_correction_*``)
+        plus the balance layer's capture-point step adjustment; none once the landing is frozen."""
+        shift = np.zeros(2)
+        if self.cfg.gait.step_correction_gain > 0:
+            z_next = self.estimator.zmp
+            ref_next = np.array([window.zmp_x[1], window.zmp_y[1]])
+            bound = self.cfg.gait.step_correction_max
+            shift += np.clip(self.cfg.gait.step_correction_gain * (z_next - ref_next), -bound, bound)
+        elif self.balance is None:
+            return
+        if self.balance is not None:
+            time_left = (1.0 - fs.swing_phase) * self.cfg.gait.single_support_s
+            offset = self.balance.step_offset(fs.step_index, fs.swing_phase, time_left)
+            if offset is None:
+                return
+            shift += offset
+        key = (fs.step_index, float(shift[0]), float(shift[1]))
+        if key != self._last_shift:  # unchanged: the plan already has it
+            self._last_shift = key
+            self.planner.correct_step(k, shift, kp=1.0)
+
     def tick(self) -> dict:
         """Run one control period; returns the log row of this tick."""
         if self.finished:
@@ -190,7 +229,7 @@ class WalkEngine:
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
-        x_ctrl = self.x_cmd + self._kappa * (x_est - self.x_cmd)
+        x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
         u = self.controller.step(x_ctrl, window, zmp_est - zref)
         controller_us = (time.perf_counter() - t0) * 1e6
@@ -202,11 +241,11 @@ class WalkEngine:
         self.estimator.update(u, com_enc, zmp_meas)
         x_from = x_ctrl if self._command_from_controlled else self.x_cmd
         self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
-        # --- feet: step correction (eq. 36) and the poses for the next tick
-        if self.cfg.gait.step_correction_gain > 0 and not fs.both_on_ground:
-            z_next = self.estimator.zmp
-            ref_next = np.array([window.zmp_x[1], window.zmp_y[1]])
-            self.planner.correct_step(k, z_next - ref_next)
+        # deviation the balance layer acts on: the estimate for the commanded (next) state
+        deviation = self._kappa * (self.estimator.state - self.x_cmd)
+        # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
+        if not fs.both_on_ground:
+            self._correct_step(k, fs, window)
         k_next = min(k + 1, self.plan.n_samples - 1)
         fs_next = self.plan.foot_state(k_next)
         soles = fs_next.sole_matrices()
@@ -227,6 +266,12 @@ class WalkEngine:
             swing=swing, measured_torso=measured_torso,
         )  # fmt: skip
         q_cmd = sol.q
+        if self.balance is not None:
+            contact_next = ("left", "right") if fs_next.both_on_ground else (support,)
+            q_cmd = self.balance.apply(
+                q_cmd, sol.torso, soles, contact_next, self.x_cmd, deviation,
+                (frame.load_left, frame.load_right),
+            )  # fmt: skip
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics

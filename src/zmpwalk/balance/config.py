@@ -1,0 +1,73 @@
+"""Configuration of the balance layer (``[balance]``; :mod:`zmpwalk.balance`).
+
+The layer sits between the predictive controller's planned CoM and the joint targets. Its
+defaults were chosen on the simulated NAO (docs/walking.md, "Balance layer"); the plant it is
+designed on is the ``[plant]`` section (``delay_s`` sets the capture-point gain).
+"""
+
+from __future__ import annotations
+
+from zmpwalk.settings import param, section
+
+
+@section
+class BalanceConfig:
+    """Capture-point feedback, foot CoP realisation, joint-load feedforward, step adjustment."""
+
+    enabled: bool = param(True, doc="run the balance layer (off: the joints get the IK posture)")
+    joint_stiffness: float = param(
+        50.0, gt=0.0, le=10000.0,
+        doc="leg servo stiffness the layer assumes [N m/rad] (the robot's position gain)",
+    )  # fmt: skip
+    load_feedforward: tuple[float, float] = param(
+        (0.5, 0.5), ge=0.0, le=1.5,
+        doc="fraction of the planned joint load pre-compensated (q_des - J^T f / kp, eq. B5) on "
+        "the (pitch, roll) joints of the loaded legs",
+    )  # fmt: skip
+    dcm_damping: float = param(
+        1.0, gt=0.05, le=5.0,
+        doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",
+    )  # fmt: skip
+    axis_scale: tuple[float, float] = param(
+        (0.0, 1.0), ge=0.0, le=2.0,
+        doc="scale of the capture-point feedback on the CoP per axis (x, y); the step "
+        "adjustment always sees both",
+    )
+    zmp_gain: tuple[float, float] = param(
+        (0.0, 0.0), ge=0.0, le=5.0,
+        doc="feedback of the estimated ZMP error (x, y): p -= k_z (z_est - z_plan) (Kajita 2010)",
+    )  # fmt: skip
+    dcm_integral: float = param(
+        0.0, ge=0.0, le=50.0, doc="integral gain on the capture-point error [1/s] (0 = off)"
+    )
+    washout_s: float = param(
+        1.0, ge=0.0, le=100.0,
+        doc="time constant of the slow part of the estimated deviation left to the plan [s] "
+        "(odometry offsets, not balance errors; 0 = feed back all of it)",
+    )  # fmt: skip
+    cop_margin: float = param(
+        0.01, ge=0.0, le=0.04, doc="the commanded CoP stays this far inside the sole edges [m]"
+    )
+    plan_feedback: float = param(
+        0.0, ge=0.0, le=1.0,
+        doc="fraction of the (feedback_gain-scaled) estimated deviation the predictive "
+        "controller plans from (0: it plans on its own commanded state)",
+    )  # fmt: skip
+    step_adjustment: bool = param(
+        True, doc="move the swinging foot onto the capture point when the ankles cannot hold it"
+    )
+    step_trigger: float = param(
+        0.015, ge=0.0, le=0.1,
+        doc="stepping starts when the capture point asks for a CoP this far outside the "
+        "support sole (less is walking's own ripple) [m]",
+    )  # fmt: skip
+    step_max: float = param(
+        0.06, ge=0.0, le=0.2, doc="largest step adjustment per axis [m] (NAO limits still apply)"
+    )
+    step_margin: float = param(
+        0.02, ge=0.0, le=0.1,
+        doc="capture-point error at touchdown the next foot's ankle absorbs without stepping [m]",
+    )  # fmt: skip
+    step_freeze: float = param(
+        0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
+    )

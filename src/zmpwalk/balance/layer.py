@@ -1,0 +1,169 @@
+"""The balance layer's per-tick state: capture-point feedback to a CoP realised on the servos.
+
+Each tick (:meth:`BalanceLayer.apply`), from the commanded CoM state ``x_cmd`` (the predictive
+controller's plan, integrated by the engine) and the estimated deviation ``d = x_est - x_cmd``
+(delay filter + bias observer, scaled by ``engine.feedback_gain``):
+
+1. the ZMP to realise: the plan's cart-table ZMP plus the capture-point feedback,
+   ``p = p_cmd + k (xi(d)) + k_i sum(xi(d)) Ts`` (eqs. 3, B1-B3; ``k`` from ``[plant] delay_s``);
+2. kept inside the support: clipped to the support sole (single support) or shared between the
+   feet (double support), ``cop_margin`` inside the edges;
+3. realised by the joints: the IK posture minus the servo deflection the ground force at that CoP
+   will cause, ``q_des - J^T f / kp`` (eqs. B4-B5), for the five pitch/roll joints of each
+   loaded leg (the shared hip yaw-pitch is left alone).
+
+:meth:`step_offset` gives the swinging foot's landing correction when the CoP had to be clipped
+(the ankles cannot hold the capture point): the capture point's deviation grown to touchdown,
+less what the next support can absorb.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from zmpwalk.balance import design
+from zmpwalk.balance.config import BalanceConfig
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.whole_body import inverse_pose
+
+__all__ = ["BalanceLayer"]
+
+_PITCH_ROLL = slice(1, 6)  # leg joints carrying the load: all but the shared hip yaw-pitch
+_IS_PITCH = np.array([False, True, False, True, True, False])  # LEG_JOINTS order
+
+
+class BalanceLayer:
+    """Capture-point feedback (B1-B3) realised as a foot CoP through the joints (B4-B5).
+
+    Args:
+        cfg: the ``[balance]`` section.
+        delay_s: the plant's ZMP lag ``T`` [s] (``[plant] delay_s``), the design model of (B2).
+        com_height, gravity, ts: the cart-table's ``h``, ``g`` and sampling period.
+        mass: the robot's total mass [kg] (the load the legs carry).
+        sole_half: half length and half width of the sole [m].
+    """
+
+    def __init__(
+        self, cfg: BalanceConfig, delay_s: float, com_height: float, gravity: float, ts: float,
+        mass: float, sole_half: tuple[float, float],
+    ):  # fmt: skip
+        if not (mass > 0 and math.isfinite(mass)):
+            raise ValueError(f"mass must be > 0 kg, got {mass!r}")
+        self.cfg = cfg
+        self.omega = math.sqrt(gravity / com_height)
+        self.gain = design.dcm_gain(self.omega, delay_s, cfg.dcm_damping)
+        self._axis = np.asarray(cfg.axis_scale, dtype=float)
+        self._zmp_gain = np.asarray(cfg.zmp_gain, dtype=float)
+        self.h_over_g = com_height / gravity
+        self.gravity = gravity
+        self.ts = ts
+        self.mass = float(mass)
+        self.half = (
+            max(sole_half[0] - cfg.cop_margin, 0.0),
+            max(sole_half[1] - cfg.cop_margin, 0.0),
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        self.xi_error = np.zeros(2)
+        self.integral = np.zeros(2)
+        self.slow = np.zeros(2)
+        self.zmp_demand = np.full(2, math.nan)
+        self.zmp_full = np.full(2, math.nan)
+        self.zmp_target = np.full(2, math.nan)
+        self.saturated = False
+        self._held = (None, np.zeros(2))  # (step index, largest landing correction so far)
+
+    def zmp_command(self, x_cmd: np.ndarray, deviation: np.ndarray) -> np.ndarray:
+        """The ZMP to realise (2,): plan (eq. 3) plus capture-point PI feedback (B1-B3)."""
+        xi = design.capture_point(deviation, self.omega)
+        if self.cfg.washout_s > 0.0:  # high-pass: the slow part is the estimate's offset
+            self.slow += (xi - self.slow) * min(self.ts / self.cfg.washout_s, 1.0)
+            xi = xi - self.slow
+        self.xi_error = xi
+        if self.cfg.dcm_integral > 0.0:
+            self.integral += self.xi_error * self.ts
+        p = design.cart_table_zmp(x_cmd, self.h_over_g, 1.0)
+        feedback = self.gain * self.xi_error + self.cfg.dcm_integral * self.integral
+        feedback -= self._zmp_gain * design.cart_table_zmp(deviation, self.h_over_g, 1.0)
+        self.zmp_full = p + feedback  # what the capture point asks for, on both axes
+        self.zmp_demand = p + self._axis * feedback
+        return self.zmp_demand
+
+    def _cops(self, p: np.ndarray, soles: dict, contact: tuple[str, ...], loads) -> dict:
+        """Per loaded foot: (load fraction, CoP in the world (2,)) for a total ZMP ``p``.
+
+        In double support the load fraction is the measured one (``loads`` (left, right) [N],
+        the FSR totals) when given: a foot that has not landed yet must not be bent for a load
+        it does not carry (it would land on its edge).
+        """
+        if len(contact) == 1:
+            side = contact[0]
+            return {side: (1.0, design.clip_to_sole(p, soles[side], *self.half))}
+        w, cop_l, cop_r = design.double_support_split(p, soles["left"][:2, 3], soles["right"][:2, 3])
+        if loads is not None and loads[0] + loads[1] > 1.0:
+            w = float(loads[0] / (loads[0] + loads[1]))
+        return {
+            "left": (w, design.clip_to_sole(cop_l, soles["left"], *self.half)),
+            "right": (1.0 - w, design.clip_to_sole(cop_r, soles["right"], *self.half)),
+        }
+
+    def apply(
+        self, q: np.ndarray, torso: np.ndarray, soles: dict, contact: tuple[str, ...],
+        x_cmd: np.ndarray, deviation: np.ndarray, loads=None,
+    ) -> np.ndarray:  # fmt: skip
+        """Joint targets (26,) realising the balance ZMP from the IK posture ``q`` (26,).
+
+        ``torso`` (4x4, world): the commanded torso pose ``q`` was solved for; ``soles``: world
+        poses (4x4) of the sole centres; ``contact``: the loaded feet; ``x_cmd`` (2, 3) the
+        commanded CoM state and ``deviation`` (2, 3) the estimated one, both for this command.
+        """
+        p = self.zmp_command(x_cmd, deviation)
+        cops = self._cops(p, soles, contact, loads)
+        total = sum(w * c for w, c in cops.values())
+        self.zmp_target = total
+        self.saturated = False  # can the support's ankle hold the capture point?
+        if len(contact) == 1:
+            held = design.clip_to_sole(self.zmp_full, soles[contact[0]], *self.half)
+            self.saturated = bool(np.max(np.abs(held - self.zmp_full)) > self.cfg.step_trigger)
+        inv = inverse_pose(torso)
+        com = x_cmd[:, 0]
+        out = q.copy()
+        ff_pitch, ff_roll = self.cfg.load_feedforward
+        scale = np.where(_IS_PITCH, ff_pitch, ff_roll) / self.cfg.joint_stiffness
+        for side, (w, cop) in cops.items():
+            if w <= 1e-3:
+                continue
+            fz = w * self.mass * self.gravity
+            f_world = np.array([*(fz / self.gravity / self.h_over_g * (com - cop)), fz])
+            point = np.array([cop[0], cop[1], soles[side][2, 3]])
+            idx = nao.LEG_INDEX[side]
+            tau = design.leg_torques(
+                side, q[idx], inv[:3, :3] @ point + inv[:3, 3], inv[:3, :3] @ f_world
+            )
+            out[idx[_PITCH_ROLL]] -= (scale * tau)[_PITCH_ROLL]
+        return out
+
+    def step_offset(self, step: int, swing_phase: float, time_left: float) -> np.ndarray | None:
+        """Landing correction (2,) [m] of the swinging foot, or ``None`` to keep the landing.
+
+        While the CoP is saturated (the ankles cannot hold the capture point) and before
+        ``step_freeze`` of the swing: the capture-point deviation grown to touchdown less
+        ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`), bounded by
+        ``step_max``; the largest correction of swing ``step`` is held until it lands.
+        """
+        if not self.cfg.step_adjustment or swing_phase > self.cfg.step_freeze:
+            return None
+        held_step, held = self._held
+        if held_step != step:
+            held = np.zeros(2)
+        if self.saturated:
+            grown = design.capture_step_offset(
+                self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)
+            )
+            grown = np.clip(grown, -self.cfg.step_max, self.cfg.step_max)
+            held = np.where(np.abs(grown) > np.abs(held), grown, held)  # never step back
+        self._held = (step, held)
+        return held
