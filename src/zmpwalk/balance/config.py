@@ -29,10 +29,15 @@ class BalanceConfig:
         doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",
     )  # fmt: skip
     axis_scale: tuple[float, float] = param(
-        (0.0, 1.0), ge=0.0, le=2.0,
+        (1.0, 1.0), ge=0.0, le=2.0,
         doc="scale of the capture-point feedback on the CoP per axis (x, y); the step "
         "adjustment always sees both",
     )
+    deadzone: tuple[float, float] = param(
+        (0.02, 0.0), ge=0.0, le=0.2,
+        doc="capture-point error (x, y) the CoP feedback ignores [m]: in x walking's own ripple "
+        "(up to ~27 mm) is left to the plan, a push is not",
+    )  # fmt: skip
     zmp_gain: tuple[float, float] = param(
         (0.0, 0.0), ge=0.0, le=5.0,
         doc="feedback of the estimated ZMP error (x, y): p -= k_z (z_est - z_plan) (Kajita 2010)",
@@ -41,7 +46,7 @@ class BalanceConfig:
         0.0, ge=0.0, le=50.0, doc="integral gain on the capture-point error [1/s] (0 = off)"
     )
     washout_s: float = param(
-        1.0, ge=0.0, le=100.0,
+        0.0, ge=0.0, le=100.0,
         doc="time constant of the slow part of the estimated deviation left to the plan [s] "
         "(odometry offsets, not balance errors; 0 = feed back all of it)",
     )  # fmt: skip

@@ -56,6 +56,7 @@ class BalanceLayer:
         self.gain = design.dcm_gain(self.omega, delay_s, cfg.dcm_damping)
         self._axis = np.asarray(cfg.axis_scale, dtype=float)
         self._zmp_gain = np.asarray(cfg.zmp_gain, dtype=float)
+        self._deadzone = np.asarray(cfg.deadzone, dtype=float)
         self.h_over_g = com_height / gravity
         self.gravity = gravity
         self.ts = ts
@@ -74,6 +75,7 @@ class BalanceLayer:
         self.zmp_full = np.full(2, math.nan)
         self.zmp_target = np.full(2, math.nan)
         self.saturated = False
+        self.saturated_axes = np.zeros(2, dtype=bool)
         self._held = (None, np.zeros(2))  # (step index, largest landing correction so far)
 
     def zmp_command(self, x_cmd: np.ndarray, deviation: np.ndarray) -> np.ndarray:
@@ -83,12 +85,13 @@ class BalanceLayer:
             self.slow += (xi - self.slow) * min(self.ts / self.cfg.washout_s, 1.0)
             xi = xi - self.slow
         self.xi_error = xi
+        xi = xi - np.clip(xi, -self._deadzone, self._deadzone)
         if self.cfg.dcm_integral > 0.0:
             self.integral += self.xi_error * self.ts
         p = design.cart_table_zmp(x_cmd, self.h_over_g, 1.0)
-        feedback = self.gain * self.xi_error + self.cfg.dcm_integral * self.integral
+        feedback = self.gain * xi + self.cfg.dcm_integral * self.integral
         feedback -= self._zmp_gain * design.cart_table_zmp(deviation, self.h_over_g, 1.0)
-        self.zmp_full = p + feedback  # what the capture point asks for, on both axes
+        self.zmp_full = p + self.gain * self.xi_error  # what the capture point asks for
         self.zmp_demand = p + self._axis * feedback
         return self.zmp_demand
 
@@ -125,9 +128,11 @@ class BalanceLayer:
         total = sum(w * c for w, c in cops.values())
         self.zmp_target = total
         self.saturated = False  # can the support's ankle hold the capture point?
+        self.saturated_axes = np.zeros(2, dtype=bool)
         if len(contact) == 1:
             held = design.clip_to_sole(self.zmp_full, soles[contact[0]], *self.half)
-            self.saturated = bool(np.max(np.abs(held - self.zmp_full)) > self.cfg.step_trigger)
+            self.saturated_axes = np.abs(held - self.zmp_full) > self.cfg.step_trigger
+            self.saturated = bool(self.saturated_axes.any())
         inv = inverse_pose(torso)
         com = x_cmd[:, 0]
         out = q.copy()
@@ -163,6 +168,7 @@ class BalanceLayer:
             grown = design.capture_step_offset(
                 self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)
             )
+            grown = np.where(self.saturated_axes, grown, 0.0)  # step only where the ankle gave up
             grown = np.clip(grown, -self.cfg.step_max, self.cfg.step_max)
             held = np.where(np.abs(grown) > np.abs(held), grown, held)  # never step back
         self._held = (step, held)
