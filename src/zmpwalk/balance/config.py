@@ -62,9 +62,9 @@ class BalanceConfig:
         True, doc="move the swinging foot onto the capture point when the ankles cannot hold it"
     )
     step_trigger: float = param(
-        0.015, ge=0.0, le=0.1,
+        0.04, ge=0.0, le=0.2,
         doc="stepping starts when the capture point asks for a CoP this far outside the "
-        "support sole (less is walking's own ripple) [m]",
+        "support sole [m] (sideways and turning walks reach ~30 mm on their own)",
     )  # fmt: skip
     step_max: float = param(
         0.06, ge=0.0, le=0.2, doc="largest step adjustment per axis [m] (NAO limits still apply)"
