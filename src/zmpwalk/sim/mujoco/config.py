@@ -19,6 +19,11 @@ Sources of the defaults:
 - Armature = rotor inertia x gear ratio^2 (gear ratios from the json ``motors`` table). The rotor
   inertias are ASSUMED (order of the maxon catalogue values for 24 mm and 17 mm ironless motors;
   no NAO source gives them).
+- Plant variations (issue 12, for robustness studies; the controllers are not told):
+  ``command_delay_ticks`` delays the joint targets by whole control ticks (a FIFO between
+  :meth:`MujocoNao.command` and the servos, as a slower command pipeline); ``payload_kg`` adds a
+  point mass at the torso's CoM (the torso's mass grows, its CoM and its inertia about the CoM
+  stay: a point mass at the CoM adds no inertia about it).
 - Fall test (torso height < 0.20 m or tilt > 0.6 rad): nao-sim-facts.md.
 - Sensors: FSR delay 50 ms = 5 samples (paper, section VI "ZMP Estimation using FSR");
   ZMP bias a few mm, different per leg (paper Fig. 13: -5..+4 mm in y); noise levels assumed.
@@ -45,6 +50,12 @@ class RobotConfig:
     servo_kp: float = param(50.0, gt=0.0, doc="servo position gain [N m/rad]")
     servo_kv: float = param(1.5, ge=0.0, doc="servo damping [N m s/rad] (motor back-EMF)")
     servo_torque_limit: float = param(5.0, gt=0.0, doc="servo torque limit [N m]")
+    command_delay_ticks: int = param(
+        0, ge=0, le=3, doc="joint targets reach the servos this many control ticks late (0-3)"
+    )
+    payload_kg: float = param(
+        0.0, ge=0.0, le=1.0, doc="mass rigidly added at the torso's CoM [kg] (0-1)"
+    )
     rotor_inertia_remax24: float = param(
         1.2e-7, ge=0.0, doc="rotor inertia of the leg motors (maxon RE-max 24) [kg m^2] (assumed)"
     )
@@ -76,6 +87,11 @@ class RobotConfig:
     ground_seed: int = param(0, ge=0, doc="uneven ground: random seed")
 
     def __post_init__(self) -> None:
+        delay = self.command_delay_ticks
+        if isinstance(delay, bool) or not isinstance(delay, int):
+            raise ConfigError(
+                f"robot.command_delay_ticks: expected a whole number of ticks 0-3, got {delay!r}"
+            )
         ratio = self.control_dt / self.physics_dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ConfigError(

@@ -4,7 +4,8 @@ The model:
 
 - a free-floating torso and one body per joint (26 hinges: head 2, arms 2 x 6, legs 2 x 6), each
   with the json's mass, CoM and full inertia tensor (about the CoM; ``inertiafromgeom="false"``,
-  so the geometry never changes the mass properties), joint axis, origin and range;
+  so the geometry never changes the mass properties), joint axis, origin and range; the torso
+  carries ``RobotConfig.payload_kg`` more, as a point mass at its CoM;
 - ``RHipYawPitch`` slaved to ``LHipYawPitch`` by a joint equality (one physical motor) and a single
   actuator on ``LHipYawPitch``: 25 position servos (kp, kv, torque limit of
   :class:`~zmpwalk.sim.mujoco.config.RobotConfig`) with armature = rotor inertia x gear ratio^2;
@@ -103,13 +104,15 @@ def ground_cells(cfg: RobotConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return xs, ys, heights
 
 
-def _add_inertial(body: ET.Element, link: dict) -> None:
+def _add_inertial(body: ET.Element, link: dict, payload: float = 0.0) -> None:
+    """The link's mass properties; ``payload`` [kg] is a point mass at the link's CoM (the CoM
+    and the inertia about it are unchanged, the mass grows)."""
     i = link["inertia"]
     ET.SubElement(
         body,
         "inertial",
         pos=_fmt(link["com"]),
-        mass=f"{link['mass']:.9g}",
+        mass=f"{link['mass'] + payload:.9g}",
         fullinertia=_fmt([i["ixx"], i["iyy"], i["izz"], i["ixy"], i["ixz"], i["iyz"]]),
     )
 
@@ -231,7 +234,7 @@ def build_mjcf(cfg: RobotConfig | None = None) -> str:
     torso_link = links[0]
     torso = ET.SubElement(world, "body", name=torso_link["name"], pos=_fmt([0, 0, 0.4]))
     ET.SubElement(torso, "freejoint", name="root")
-    _add_inertial(torso, torso_link)
+    _add_inertial(torso, torso_link, payload=cfg.payload_kg)
     _visual_primitive(torso, "torso", prims)
     imu = nao.IMU_ACCELEROMETER_IN_TORSO
     ET.SubElement(torso, "site", name="imu", pos=_fmt(imu), size="0.006", group="2")

@@ -8,7 +8,10 @@ Servos (:mod:`zmpwalk.sim.mujoco.mjcf`): MuJoCo position actuators, torque
 ``kp (q* - q) - kv q_dot`` clipped to the joint's torque limit. Commanded targets are clipped to the
 joint range and their
 rate to the joint's ``velocity_limit`` (json: the motors' no-load speed): a target moves at most
-``velocity_limit * control_dt`` per tick. ``RHipYawPitch`` has no servo of its own: it is slaved
+``velocity_limit * control_dt`` per tick. With ``RobotConfig.command_delay_ticks = N`` the
+targets in force at the start of :meth:`MujocoNao.step` pass through a FIFO of N ticks: the target
+commanded before step ``k`` drives the servos during step ``k + N`` (``applied_targets``).
+``RHipYawPitch`` has no servo of its own: it is slaved
 to ``LHipYawPitch`` (one motor on NAO, as NAOqi, a target for it is replaced by the left one).
 
 FSRs: the ground contact forces on each foot box are reduced to the foot's normal load and CoP,
@@ -20,6 +23,7 @@ torso IMU position. :class:`~zmpwalk.sim.mujoco.sensors.SensorModel` then applie
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 import sys
@@ -148,6 +152,8 @@ class MujocoNao(Robot):
         d.qpos[1] = -soles[:, 1].mean()
         d.qpos[2] = -soles[:, 2].min()
         self._target = q.copy()
+        self._applied = q.copy()
+        self._pending = collections.deque(q.copy() for _ in range(self.cfg.command_delay_ticks))
         d.ctrl[:] = q[self._act_index]
         mujoco.mj_forward(m, d)
         self._tick = 0
@@ -181,8 +187,15 @@ class MujocoNao(Robot):
 
     @property
     def targets(self) -> np.ndarray:
-        """The servo targets in force (26,), after range and rate limiting."""
+        """The latest commanded targets (26,), after range and rate limiting (what the next
+        step feeds the servos, or with ``command_delay_ticks`` the command pipeline)."""
         return self._target.copy()
+
+    @property
+    def applied_targets(self) -> np.ndarray:
+        """The targets that drove the servos during the last step (26,) (simulation only):
+        ``targets`` of ``command_delay_ticks`` steps earlier."""
+        return (self._applied if self._pending else self._target).copy()
 
     def command(self, targets: JointTargets) -> None:
         if isinstance(targets, Mapping):
@@ -210,7 +223,8 @@ class MujocoNao(Robot):
         np.minimum(new, self._max_step, out=new)
         np.maximum(new, self._neg_max_step, out=new)
         self._target += new
-        self.data.ctrl[:] = self._target[self._act_index]
+        if not self._pending:
+            self.data.ctrl[:] = self._target[self._act_index]
 
     def step(self) -> None:
         """Advance one control period: ``substeps`` physics steps with the servo targets held.
@@ -224,6 +238,10 @@ class MujocoNao(Robot):
         the state) every substep is a full ``mj_step``.
         """
         m, d = self.model, self.data
+        if self._pending:  # command_delay_ticks > 0: the FIFO's oldest target drives the servos
+            self._pending.append(self._target.copy())
+            self._applied = self._pending.popleft()
+            d.ctrl[:] = self._applied[self._act_index]
         n = self.cfg.substeps
         opt = m.opt
         flags = opt.disableflags
