@@ -18,6 +18,7 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
+from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
@@ -38,6 +39,7 @@ class Config:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
+    identify: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
 
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:

@@ -22,7 +22,10 @@ class PlantConfig:
     (natural frequency ``mode_hz``, damping ratio ``damping``, static gain ``dc_gain``) behind a
     pure delay ``delay_s``. ``zmpwalk identify`` measures these on a standing robot and writes
     this section; the defaults are the simulated NAO's (docs/walking.md). The balance layer is
-    designed on this model instead of the ideal cart-table.
+    designed on this model instead of the ideal cart-table. The scalar keys are the forward (x)
+    axis and, unless the optional ``_y`` keys say otherwise, the lateral one (:meth:`axis`): on
+    the simulated NAO the lateral mode is about twice as fast (docs/walking.md, "Identifying the
+    robot").
     """
 
     mode_hz: float = param(
@@ -31,3 +34,26 @@ class PlantConfig:
     damping: float = param(0.2, ge=0.0, le=3.0, doc="damping ratio of the compliance mode")
     dc_gain: float = param(1.15, gt=0.1, le=5.0, doc="static gain real CoM / commanded CoM")
     delay_s: float = param(0.04, ge=0.0, le=0.3, doc="pure delay commanded -> real CoM [s]")
+    mode_hz_y: float | None = param(
+        None, gt=0.05, le=20.0, doc="lateral (y) mode frequency [Hz] if it differs (else mode_hz)"
+    )
+    damping_y: float | None = param(
+        None, ge=0.0, le=3.0, doc="lateral (y) damping ratio if it differs (else damping)"
+    )
+    dc_gain_y: float | None = param(
+        None, gt=0.1, le=5.0, doc="lateral (y) static gain if it differs (else dc_gain)"
+    )
+    delay_s_y: float | None = param(
+        None, ge=0.0, le=0.3, doc="lateral (y) pure delay [s] if it differs (else delay_s)"
+    )
+
+    def axis(self, name: str) -> tuple[float, float, float, float]:
+        """``(mode_hz, damping, dc_gain, delay_s)`` of axis ``"x"`` (the scalar keys) or ``"y"``
+        (the ``_y`` keys where given, else the scalar ones)."""
+        scalar = (self.mode_hz, self.damping, self.dc_gain, self.delay_s)
+        if name == "x":
+            return scalar
+        if name != "y":
+            raise ValueError(f"axis must be 'x' or 'y', got {name!r}")
+        lateral = (self.mode_hz_y, self.damping_y, self.dc_gain_y, self.delay_s_y)
+        return tuple(s if v is None else v for s, v in zip(scalar, lateral, strict=True))

@@ -1,0 +1,124 @@
+"""``zmpwalk identify``: identify the commanded-to-real CoM dynamics of a standing robot.
+
+Runs the experiments of ``[identify]`` (:mod:`zmpwalk.identify.experiment`: CoM target steps
+and a chirp through the whole-body IK, on the :class:`~zmpwalk.nao.interface.Robot` interface
+only), fits the ``[plant]`` model and writes to ``--out DIR`` (default
+``runs/identify-YYYYmmdd-HHMMSS``): ``plant.toml`` (loadable with ``--config``),
+``identify.json``, ``identify.csv`` and ``identify.png`` (:mod:`zmpwalk.identify.report`).
+
+``--robot sim`` (the only backend today) is the simulated NAO of ``[robot]``/``[sensors]``,
+starting in the crouch; the true CoM is logged beside the measured one.
+
+Exit status: 0 after a fit, 1 if the robot left the safe envelope (the run is aborted and
+nothing is written but the reason), 2 for bad options or configuration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+from zmpwalk.commands._options import add_config_option, base_config
+from zmpwalk.config import Config, config_to_mapping
+
+ROBOTS = ("sim",)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="identify the robot's commanded-to-real CoM dynamics (writes a [plant] TOML)",
+        description="Stand the robot, step and chirp its CoM target by a few millimetres "
+        "through the whole-body IK, fit a second-order mode plus delay to the measured CoM "
+        "(encoders + IMU) and write DIR/plant.toml (load it with --config), identify.json, "
+        "identify.csv and identify.png. Experiment sizes and safety limits: [identify].",
+    )
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/identify-<date-time>)")
+    add_config_option(p)
+    p.add_argument("--robot", choices=ROBOTS, default="sim", help="robot backend (default sim)")
+    p.add_argument("--axes", choices=("x", "y", "xy"), help="axes (default: identify.axes, xy)")
+    p.set_defaults(func=run)
+
+
+def _sim_robot(cfg: Config):
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    base = crouch_posture(cfg.model.com_height)
+    robot = MujocoNao(cfg.robot, cfg.sensors, posture=base)
+    return robot, base, (lambda: robot.truth().com)
+
+
+def _describe(cfg: Config, robot_name: str) -> list[str]:
+    r = cfg.robot
+    return [
+        f"zmpwalk identify --robot {robot_name}, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC",
+        f"robot: servo_kp {r.servo_kp:g}, servo_kv {r.servo_kv:g}, command_delay_ticks "
+        f"{r.command_delay_ticks}, payload_kg {r.payload_kg:g}; sensors {cfg.sensors.profile}",
+        "scalar keys: forward axis (x); _y keys: lateral axis (docs/walking.md)",
+    ]
+
+
+def _format(doc: dict) -> str:
+    lines = []
+    for axis, a in doc["axes"].items():
+        t, s = a["time_domain_fit"], a["step_response_reading"]
+        lines.append(
+            f"  {axis}: mode {t['mode_hz']:.3f} Hz, damping {t['damping']:.3f}, gain "
+            f"{t['dc_gain']:.3f}, delay {t['delay_s'] * 1e3:.1f} ms, lag {t['lag_s'] * 1e3:.1f} ms"
+            f" (time fit {t['fit_percent']:.1f} %)"
+        )
+        lines.append(
+            f"     step reading: mode {s['mode_hz']:.3f} Hz, damping {s['damping']:.3f}, gain "
+            f"{s['dc_gain']:.3f}, delay {s['delay_s'] * 1e3:.1f} ms, lag {s['lag_s'] * 1e3:.1f} ms,"
+            f" peak at {s['peak_time_s']:.3f} s"
+        )
+        f = a.get("frequency_domain_fit")
+        if f:
+            lines.append(
+                f"     frequency fit: mode {f['mode_hz']:.3f} Hz, damping {f['damping']:.3f}, "
+                f"gain {f['dc_gain']:.3f}, delay {f['delay_s'] * 1e3:.1f} ms"
+            )
+    cmp_ = doc["axes_comparison"]
+    if cmp_.get("compared"):
+        differ = ", ".join(cmp_["differing_keys"]) or "none"
+        lines.append(f"  x and y differ materially: {cmp_['differ_materially']} ({differ})")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = base_config(args.config)
+    if args.axes:
+        cfg = dataclasses.replace(cfg, identify=dataclasses.replace(cfg.identify, axes=args.axes))
+    from zmpwalk.engine.run import new_run_dir
+    from zmpwalk.identify.experiment import IdentificationAborted, run_experiments
+    from zmpwalk.identify.fit import analyze
+    from zmpwalk.identify.report import write_outputs
+
+    out = Path(args.out) if args.out else new_run_dir("identify")
+    robot, base, truth = _sim_robot(cfg)
+    print(f"zmpwalk identify: {args.robot} robot, axes {cfg.identify.axes}", file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        recordings = run_experiments(robot, cfg, base, truth=truth, stream=sys.stderr)
+    except IdentificationAborted as exc:
+        print(f"zmpwalk identify: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        robot.close()
+    wall = time.perf_counter() - t0
+    results = [analyze(r, cfg.identify.max_delay_s) for r in recordings]
+    context = {
+        "robot": args.robot,
+        "simulated_s": float(robot.time),
+        "wall_time_s": wall,
+        "config": config_to_mapping(cfg),
+    }
+    doc = write_outputs(out, results, context, _describe(cfg, args.robot))
+    print(f"identified ({robot.time:.0f} s of experiments in {wall:.0f} s):\n{_format(doc)}")
+    print(f"  files: {out}/: {' '.join(doc['files'].values())}")
+    return 0
