@@ -1,0 +1,194 @@
+"""zmpwalk identify: the model, the fits and the direct step reading against independent
+computations, the experiment's safety, and the command end to end on the simulated NAO."""
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from zmpwalk.cli import main
+from zmpwalk.config import ConfigError, config_from_mapping, load_config
+from zmpwalk.identify.config import IdentifyConfig
+from zmpwalk.identify.experiment import Recording, Segment, axis_schedule
+from zmpwalk.identify.fit import fit_frequency_domain, fit_time_domain, step_reading
+from zmpwalk.identify.model import SecondOrderDelay
+
+DT = 0.01
+PLANT = SecondOrderDelay(mode_hz=1.7, damping=0.25, dc_gain=1.2, delay_s=0.037)
+
+
+def _lsim(plant: SecondOrderDelay, u: np.ndarray, dt: float, fine: int = 100) -> np.ndarray:
+    """Independent reference: scipy's continuous lsim on a grid ``fine`` times finer, the held
+    input shifted by the delay on that grid, sampled back at the ticks."""
+    w = 2 * math.pi * plant.mode_hz
+    sys = signal.TransferFunction([plant.dc_gain * w**2], [1, 2 * plant.damping * w, w**2])
+    h = dt / fine
+    uf = np.repeat(u, fine)
+    shift = int(round(plant.delay_s / h))
+    uf = np.concatenate([np.zeros(shift), uf[: len(uf) - shift]])
+    t = np.arange(len(uf)) * h
+    _, y, _ = signal.lsim(sys, uf, t, interp=False)
+    return y[::fine]
+
+
+def _recording(u: np.ndarray, y: np.ndarray, segments) -> Recording:
+    n = len(u)
+    return Recording(axis="x", dt=DT, t=np.arange(n) * DT, u=u, y=y, y_cross=np.zeros(n),
+                     tilt=np.zeros(n), segments=tuple(segments))  # fmt: skip
+
+
+def test_sampled_model_matches_a_fine_continuous_simulation():
+    u = np.zeros(300)
+    u[20:] = 0.005
+    u[120:] = -0.003
+    u[200:230] = np.linspace(0, 0.002, 30)
+    np.testing.assert_allclose(PLANT.simulate(u, DT), _lsim(PLANT, u, DT), atol=2e-7)
+
+
+def test_frequency_response_is_the_transform_of_the_impulse_response():
+    impulse = np.zeros(4000)
+    impulse[0] = 1.0
+    g = PLANT.simulate(impulse, DT)
+    f = np.array([0.2, 1.0, 1.7, 3.0])
+    dtft = np.array([np.sum(g * np.exp(-2j * np.pi * fk * DT * np.arange(len(g)))) for fk in f])
+    np.testing.assert_allclose(PLANT.frequency_response(f, DT), dtft, rtol=1e-6)
+    # the held, sampled model trails the continuous one by half a tick at low frequency
+    low = np.angle(PLANT.frequency_response(np.array([0.05]), DT) /
+                   PLANT.continuous_response(np.array([0.05])))  # fmt: skip
+    assert low[0] == pytest.approx(-2 * np.pi * 0.05 * DT / 2, rel=0.05)
+
+
+def _synthetic(plant: SecondOrderDelay, noise: float, seed: int = 0) -> Recording:
+    sched = axis_schedule(IdentifyConfig(), DT)
+    y = _lsim(plant, sched.u, DT)
+    y += np.random.default_rng(seed).normal(0.0, noise, len(y))
+    return _recording(sched.u, y, sched.segments)
+
+
+def test_fits_recover_a_known_plant_from_noisy_data():
+    rec = _synthetic(PLANT, noise=1e-4)
+    step = step_reading(rec)
+    fit = fit_time_domain(rec, step, max_delay_s=0.2)
+    for key, value in PLANT.as_dict().items():
+        assert fit.plant.as_dict()[key] == pytest.approx(value, rel=0.03), key
+    freq = fit_frequency_domain(rec, fit.plant, max_delay_s=0.2)
+    for key, value in PLANT.as_dict().items():
+        assert freq.plant.as_dict()[key] == pytest.approx(value, rel=0.08), key
+    assert fit.fit_percent > 90
+
+
+def test_step_reading_of_an_exact_response_matches_the_formulas():
+    rec = _synthetic(PLANT, noise=0.0)
+    s = step_reading(rec)
+    w = 2 * math.pi * PLANT.mode_hz
+    wd = w * math.sqrt(1 - PLANT.damping**2)
+    assert s.dc_gain == pytest.approx(PLANT.dc_gain, rel=1e-3)
+    assert s.mode_hz == pytest.approx(PLANT.mode_hz, rel=0.01)
+    assert s.damping == pytest.approx(PLANT.damping, rel=0.02)
+    assert s.peak_time_s == pytest.approx(PLANT.delay_s + math.pi / wd, abs=1.5e-3)
+    assert s.delay_s == pytest.approx(PLANT.delay_s, abs=2e-3)
+    # the area method integrates the 2.5 s hold: a 0.1 % error of the final value (the mode's
+    # last wiggle) shifts it by ~2.5 ms
+    assert s.lag_s == pytest.approx(PLANT.delay_s + 2 * PLANT.damping / w, abs=3e-3)
+    assert PLANT.lag_s == pytest.approx(PLANT.delay_s + 2 * PLANT.damping / w)
+
+
+def test_schedule_is_bounded_and_starts_and_ends_at_rest():
+    icfg = IdentifyConfig()
+    sched = axis_schedule(icfg, DT)
+    assert np.max(np.abs(sched.u)) == pytest.approx(icfg.step_amplitude)
+    assert sched.u[0] == 0.0 and sched.u[-1] == 0.0
+    chirp = next(s for s in sched.segments if s.kind == "chirp")
+    c = sched.u[chirp.start:chirp.stop]
+    assert np.max(np.abs(c)) <= icfg.chirp_amplitude + 1e-12
+    assert np.max(np.abs(np.diff(c))) < 0.3 * icfg.chirp_amplitude  # tapered: no jumps
+    assert [s.size for s in sched.segments if s.kind == "step"] == pytest.approx(
+        [0.005, -0.005, -0.005, 0.005]
+    )
+
+
+@pytest.mark.parametrize(
+    "table, match",
+    [({"chirp_f0_hz": 1.5, "chirp_f1_hz": 1.0}, "identify.chirp_f1_hz"),
+     ({"step_amplitude": 0.05}, r"identify.step_amplitude = 0.05 is out of range"),
+     ({"axes": "z"}, "identify.axes")],
+)  # fmt: skip
+def test_bad_identify_config_is_a_clear_error(table, match):
+    with pytest.raises(ConfigError, match=match):
+        config_from_mapping({"identify": table})
+
+
+def test_identify_aborts_when_the_torso_tilts(tmp_path, capsys):
+    cfg = tmp_path / "strict.toml"
+    cfg.write_text("[identify]\naxes = \"x\"\ntilt_limit = 0.003\nramp_s = 0.2\nsettle_s = 0.5\n")
+    code = main(["identify", "--config", str(cfg), "--out", str(tmp_path / "out")])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "identification aborted: torso tilt" in err and "identify.tilt_limit" in err
+    assert not (tmp_path / "out" / "plant.toml").exists()
+
+
+def _independent_step_reading(rows: list[dict], axis: str) -> dict:
+    """Read the averaged step response from identify.csv without the package's code: peak
+    time, the crossings of the final value (half a damped period apart), the decrement from
+    the first peak to the first trough."""
+    r = [row for row in rows if row["axis"] == axis]
+    u = np.array([float(row["u"]) for row in r])
+    y = np.array([float(row["y"]) for row in r])
+    steps = [k for k in range(1, len(u)) if u[k] != u[k - 1] and r[k]["segment"].startswith("step")]
+    n = min(np.diff(steps))
+    resp = np.mean([(y[k:k + n] - y[k - 30:k].mean()) / (u[k] - u[k - 1]) for k in steps], axis=0)
+    final = resp[-50:].mean()
+    d = resp - final
+    idx = np.flatnonzero(d[:-1] * d[1:] < 0)
+    cross = (idx + d[idx] / (d[idx] - d[idx + 1])) * DT
+    k_peak = int(np.argmax(resp[: idx[1]]))
+    k_trough = int(np.argmin(resp[idx[1]: idx[2] + 1])) + idx[1]
+    a, b, c = resp[k_peak - 1: k_peak + 2]
+    t_peak = (k_peak + 0.5 * (a - c) / (a - 2 * b + c)) * DT
+    ratio = (resp[k_peak] - final) / (final - resp[k_trough])  # one half period of decay
+    zeta = math.log(ratio) / math.sqrt(math.pi**2 + math.log(ratio) ** 2)
+    wd = math.pi / np.mean(np.diff(cross[:3]))
+    return {"mode_hz": wd / math.sqrt(1 - zeta**2) / (2 * math.pi), "peak_time_s": t_peak,
+            "delay_s": t_peak - math.pi / wd, "dc_gain": final}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def identified(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("identify")
+    assert main(["identify", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.slow
+def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
+    doc = json.loads((identified / "identify.json").read_text())
+    plant = load_config(identified / "plant.toml").plant
+    with (identified / "identify.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    for axis in ("x", "y"):
+        mode, damping, gain, delay = plant.axis(axis)
+        direct = _independent_step_reading(rows, axis)
+        assert mode == pytest.approx(direct["mode_hz"], rel=0.10), axis
+        wd = 2 * math.pi * mode * math.sqrt(1 - damping**2)
+        assert delay + math.pi / wd == pytest.approx(direct["peak_time_s"], rel=0.10), axis
+        assert delay == pytest.approx(direct["delay_s"], abs=0.005), axis  # half a tick
+        assert gain == pytest.approx(direct["dc_gain"], rel=0.05), axis
+        assert doc["axes"][axis]["time_domain_fit"]["fit_percent"] > 85
+    for name in ("identify.png", "identify.csv"):
+        assert (identified / name).stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_identified_plant_toml_walks(identified, tmp_path):
+    out = tmp_path / "walk"
+    code = main(["walk", "--config", str(identified / "plant.toml"), "--steps", "4",
+                 "--speed", "0.14", "--out", str(out), "--no-progress"])  # fmt: skip
+    assert code == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert not metrics["fell"]
+    assert metrics["config"]["plant"]["mode_hz"] == load_config(identified / "plant.toml").plant.mode_hz
