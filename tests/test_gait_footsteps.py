@@ -113,7 +113,7 @@ def test_bad_arguments_are_rejected():
         ({"initial_stand_s": -1.0}, "initial_stand_s"),
         ({"feet_separation": 0.2}, "feet_separation"),
         ({"min_feet_separation": 0.09}, "min_feet_separation"),
-        ({"zmp_offset_y": 0.039, "sole_width": 0.07, "min_feet_separation": 0.08}, "zmp_offset_y"),
+        ({"zmp_offset_y": 0.045}, "zmp_offset_y"),
     ],
 )
 def test_bad_config_names_the_field(kwargs, word):

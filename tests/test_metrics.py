@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
+from zmpwalk import geometry
 from zmpwalk.engine import metrics as m
 
 
@@ -37,7 +38,7 @@ def truth(zmp, left=None, right=None):
 # ------------------------------------------------------------------------ support polygon
 def test_sole_corners_of_a_rotated_foot():
     yaw = 0.7
-    c = m.sole_corners(np.array([0.1, -0.2, 0.0]), rot_z(yaw), 0.157, 0.088)
+    c = geometry.sole_corners(np.array([0.1, -0.2, 0.0]), rot_z(yaw), 0.157, 0.088)
     # back in the foot frame the corners are the +-half sizes
     local = (c - [0.1, -0.2]) @ rot_z(yaw)[:2, :2]
     assert sorted(map(tuple, np.round(np.abs(local), 12))) == [(0.0785, 0.044)] * 4
@@ -52,7 +53,7 @@ def test_convex_hull_matches_scipy(points):
         ref = ConvexHull(pts)
     except Exception:  # degenerate (collinear) sets: scipy refuses them
         return
-    hull = m.convex_hull(pts)
+    hull = geometry.convex_hull(pts)
     x, y = hull[:, 0], hull[:, 1]
     area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)  # > 0: counter-clockwise
     assert area == pytest.approx(ref.volume, rel=1e-9, abs=1e-12)
@@ -76,7 +77,8 @@ def brute_distance(point, polygon, n=4000):
     "point", [(0.0, 0.0), (0.2, 0.0), (0.0, -0.1), (0.12, 0.09), (-0.3, 0.3), (0.07, 0.04)]
 )
 def test_distance_outside_a_rotated_rectangle(yaw, point):
-    rect = m.convex_hull(m.sole_corners(np.zeros(3), rot_z(yaw)))
+    corners = geometry.sole_corners(np.zeros(3), rot_z(yaw), m.SOLE_LENGTH, m.SOLE_WIDTH)
+    rect = geometry.convex_hull(corners)
     d = m.distance_outside(np.array(point), rect)
     assert d == pytest.approx(brute_distance(np.array(point), rect), abs=2e-5)
 

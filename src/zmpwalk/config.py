@@ -39,6 +39,16 @@ class Config:
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
 
+    def __post_init__(self) -> None:
+        """Checks across sections: each physical quantity has one owner, and what depends on
+        it must agree with it."""
+        if abs(self.model.ts - self.robot.control_dt) > 1e-12:
+            raise ConfigError(
+                f"model.ts = {self.model.ts!r} s must equal robot.control_dt = "
+                f"{self.robot.control_dt!r} s: every controller and estimator is designed for "
+                "the period the robot runs at (set both)"
+            )
+
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:
     """Build a :class:`Config` from nested tables; missing keys keep their defaults."""

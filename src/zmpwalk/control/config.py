@@ -20,6 +20,13 @@ class PreviewConfig:
         doc="closed-loop poles of the stabilised inverse system (eq. 10; the paper gives none, "
         "see zmpwalk.control.inverse_system)",
     )
+    inverse_system: bool = param(True, doc="inject the inverse system's auxiliary ZMP (eqs. 6-10)")
+    aux_zmp_gain: float = param(
+        0.3,
+        ge=0.0,
+        le=2.0,
+        doc="scale of the sensed ZMP error fed to the inverse system as its auxiliary ZMP",
+    )
 
 
 @section

@@ -76,10 +76,6 @@ class EngineConfig:
     stabilizer_support_only: bool = param(
         True, doc="balance stabilizer: in single support, act on the support ankle only"
     )
-    inverse_system: bool = param(True, doc="preview control: inject the auxiliary ZMP (eqs. 6-10)")
-    aux_zmp_gain: float = param(
-        0.3, ge=0.0, le=2.0, doc="scale of the auxiliary ZMP fed to the inverse system"
-    )
     actuation_gamma: float = param(
         0.0, ge=0.0, le=1.0, doc="actuation error correction gamma (section VI; 0 = off)"
     )

@@ -51,15 +51,16 @@ class PreviewAdapter(CoMController):
 
     name = "preview"
 
-    def __init__(self, model: CartTable, cfg, inverse_system: bool = True, aux_gain: float = 1.0):
+    def __init__(self, model: CartTable, cfg):
+        """``cfg``: the ``[preview]`` section (:class:`~zmpwalk.control.config.PreviewConfig`)."""
         self.controllers = [PreviewController.from_config(model, cfg) for _ in range(2)]
         gx = self.controllers[0].gx
         self.inverse = (
             [InverseSystem.from_config(model, gx, cfg) for _ in range(2)]
-            if inverse_system
+            if cfg.inverse_system
             else None
         )
-        self.aux_gain = float(aux_gain)
+        self.aux_gain = float(cfg.aux_zmp_gain)
         self.length = self.controllers[0].horizon + 1
         self._u = np.zeros(2)
 
@@ -90,10 +91,8 @@ class LaguerreAdapter(CoMController):
     name = "lmpc"
 
     def __init__(self, model: CartTable, cfg):
-        self.controllers = [
-            LaguerreMPC(model, horizon=cfg.horizon, n=cfg.n, alpha=cfg.alpha, r=cfg.r)
-            for _ in range(2)
-        ]
+        """``cfg``: the ``[lmpc]`` section (:class:`~zmpwalk.control.config.LMPCConfig`)."""
+        self.controllers = [LaguerreMPC.from_config(model, cfg) for _ in range(2)]
         self.length = cfg.horizon + 1
         self._u = np.zeros(2)
 
@@ -113,15 +112,8 @@ class ConstrainedAdapter(CoMController):
     name = "lmpc-constrained"
 
     def __init__(self, model: CartTable, cfg):
-        self.controller = ConstrainedLaguerreMPC(
-            model,
-            horizon=cfg.horizon,
-            n=cfg.n,
-            alpha=cfg.alpha,
-            r=cfg.r,
-            foot_size=cfg.foot_size,
-            solver=cfg.solver,
-        )
+        """``cfg``: the ``[lmpc]`` section (:class:`~zmpwalk.control.config.LMPCConfig`)."""
+        self.controller = ConstrainedLaguerreMPC.from_config(model, cfg)
         self.length = cfg.horizon + 1
 
     def reset(self) -> None:
@@ -145,9 +137,7 @@ class ConstrainedAdapter(CoMController):
 def build_controller(name: str, model: CartTable, cfg) -> CoMController:
     """The controller ``name`` ("preview", "lmpc", "lmpc-constrained") from a full ``Config``."""
     if name == "preview":
-        return PreviewAdapter(
-            model, cfg.preview, cfg.engine.inverse_system, cfg.engine.aux_zmp_gain
-        )
+        return PreviewAdapter(model, cfg.preview)
     if name == "lmpc":
         return LaguerreAdapter(model, cfg.lmpc)
     if name == "lmpc-constrained":

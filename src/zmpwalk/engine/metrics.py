@@ -51,14 +51,15 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from zmpwalk.geometry import convex_hull
+from zmpwalk.nao import description as nao
+
 __all__ = [
     "SOLE_LENGTH",
     "SOLE_WIDTH",
     "CONTACT_FORCE_N",
     "OUTSIDE_MARGIN_M",
     "BIAS_WINDOW_S",
-    "sole_corners",
-    "convex_hull",
     "distance_outside",
     "SupportCheck",
     "zmp_tracking",
@@ -72,49 +73,13 @@ __all__ = [
     "summarize_walk",
 ]
 
-SOLE_LENGTH = 0.157  # [m] NAO sole (nao_parameters.json), default of GaitConfig.sole_length
-SOLE_WIDTH = 0.088  # [m]
+SOLE_LENGTH, SOLE_WIDTH = nao.SOLE_SIZE  # [m] the NAO sole (zmpwalk.nao.description)
 CONTACT_FORCE_N = 5.0  # a foot is in contact when its true normal force exceeds this [N]
 OUTSIDE_MARGIN_M = 0.001  # a ZMP counts as outside when farther than this from the polygon [m]
 BIAS_WINDOW_S = 2.0
 
 
 # --------------------------------------------------------------------------- support polygon
-def sole_corners(pos, rot, length: float = SOLE_LENGTH, width: float = SOLE_WIDTH) -> np.ndarray:
-    """(4, 2) ground-plane corners of a sole rectangle centred on a foot frame.
-
-    Args:
-        pos: (3,) foot-frame origin (sole centre) in the world [m].
-        rot: (3, 3) foot-to-world rotation matrix.
-    """
-    hl, hw = 0.5 * length, 0.5 * width
-    local = np.array([[hl, hw, 0.0], [-hl, hw, 0.0], [-hl, -hw, 0.0], [hl, -hw, 0.0]])
-    world = np.asarray(pos, dtype=float) + local @ np.asarray(rot, dtype=float).T
-    return world[:, :2]
-
-
-def convex_hull(points) -> np.ndarray:
-    """Counter-clockwise convex hull (m, 2) of planar points (Andrew's monotone chain)."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float).reshape(-1, 2)})
-    if len(pts) <= 2:
-        return np.array(pts, dtype=float).reshape(-1, 2)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
-
-
 def distance_outside(point, polygon) -> float:
     """Euclidean distance from ``point`` (2,) to a convex CCW ``polygon`` (m, 2); 0 inside.
 

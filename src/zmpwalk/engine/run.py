@@ -37,6 +37,7 @@ from zmpwalk.engine import metrics as walk_metrics
 from zmpwalk.engine.progress import Progress
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.engine.walk import LOG_COLUMNS
+from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -87,14 +88,9 @@ def to_json(value):
     return value
 
 
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(rot[1, 0], rot[0, 0])
-
-
 def _heading(truth) -> float:
     """Mean yaw of the true feet [rad] (the initial walking direction)."""
-    a, b = _yaw(truth.foot_rot_left), _yaw(truth.foot_rot_right)
-    return a + 0.5 * math.remainder(b - a, 2 * math.pi)
+    return mean_angle(yaw_of(truth.foot_rot_left), yaw_of(truth.foot_rot_right))
 
 
 def _reference_on_true_feet(row: dict) -> dict:

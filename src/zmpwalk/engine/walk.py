@@ -24,7 +24,6 @@ The engine only wires the packages together; the maths lives in ``model``, ``con
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -33,7 +32,9 @@ from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.plan import FootstepPlanner
+from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.nao import description as nao
 from zmpwalk.nao import kinematics
 from zmpwalk.nao.actuation import ActuationCorrection
 from zmpwalk.nao.interface import Robot
@@ -52,14 +53,6 @@ LOG_COLUMNS = (
     "load_left", "load_right", "torso_z", "torso_tilt", "controller_us", "tick_us", "qp_active",
     "qp_status", "ik_clipped", "plan_left_x", "plan_left_y", "plan_right_x", "plan_right_y",
 )  # fmt: skip
-
-
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(rot[1, 0], rot[0, 0])
-
-
-def _mean_yaw(a: float, b: float) -> float:
-    return a + 0.5 * ((b - a + math.pi) % (2 * math.pi) - math.pi)
 
 
 def standing_posture(cfg: Config, base_posture: np.ndarray) -> np.ndarray:
@@ -99,6 +92,11 @@ class WalkEngine:
     """
 
     def __init__(self, cfg: Config, robot: Robot, base_posture: np.ndarray):
+        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
+            raise ValueError(
+                f"the robot runs every {robot.control_dt!r} s but model.ts = {cfg.model.ts!r} s: "
+                "set model.ts (and robot.control_dt) to the robot's control period"
+            )
         self.cfg = cfg
         self.robot = robot
         eng = cfg.engine
@@ -149,8 +147,7 @@ class WalkEngine:
     def _measured_torso(self, frame, support) -> np.ndarray:
         """Torso pose in the world: orientation from the IMU, position from the support foot's
         planned pose and the support leg's encoder kinematics (legged odometry)."""
-        idx = self.ik._left if support.side == "left" else self.ik._right
-        foot_in_torso = kinematics.leg_fk(support.side, frame.q[idx])
+        foot_in_torso = kinematics.leg_fk(support.side, frame.q[nao.LEG_INDEX[support.side]])
         rot = frame.imu_rot
         foot_world = support.matrix()
         pos = foot_world[:3, 3] - rot @ foot_in_torso[:3, 3]
@@ -161,10 +158,7 @@ class WalkEngine:
         if self.actuation.gamma == 0.0:
             return None
         measured = {
-            side: kinematics.leg_fk(
-                side, frame.q[self.ik._left if side == "left" else self.ik._right]
-            )
-            for side in ("left", "right")
+            side: kinematics.leg_fk(side, frame.q[nao.LEG_INDEX[side]]) for side in nao.SIDES
         }
 
         def correct(side: str, target: np.ndarray) -> np.ndarray:
@@ -212,7 +206,7 @@ class WalkEngine:
         soles = fs_next.sole_matrices()
         t_left, t_right = soles["left"], soles["right"]
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
-        yaw = _mean_yaw(_yaw(t_left), _yaw(t_right))
+        yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
         swing, measured_torso = None, None
         if (

@@ -41,6 +41,7 @@ import math
 
 import numpy as np
 
+from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.model.cart_table import CartTable
 from zmpwalk.model.lq import dual_lqr_observer_gain, spectral_radius, weight_matrix
 
@@ -53,9 +54,10 @@ __all__ = [
     "DEFAULT_R",
 ]
 
-DEFAULT_Q = 0.1
-DEFAULT_Q_BIAS = 1e-9
-DEFAULT_R = (1e-6, 2.5e-5)
+_DEFAULTS = EstimationConfig()  # one owner of the default weights: the [estimation] section
+DEFAULT_Q = _DEFAULTS.observer_q
+DEFAULT_Q_BIAS = _DEFAULTS.observer_q_bias
+DEFAULT_R = (_DEFAULTS.observer_r_com, _DEFAULTS.observer_r_zmp)
 
 
 def _check_r(r) -> np.ndarray:

@@ -18,7 +18,6 @@ from zmpwalk.gait.footsteps import (
     command_limits,
     correct_step,
     next_footstep,
-    sole_corners,
     soles_overlap,
 )
 from zmpwalk.gait.plan import (
@@ -43,7 +42,6 @@ __all__ = [
     "command_limits",
     "correct_step",
     "next_footstep",
-    "sole_corners",
     "soles_overlap",
     "FootState",
     "FootstepPlanner",

@@ -9,7 +9,7 @@ simulated NAO a 0.06 s double support walked 0.21 m/s reliably where 0.08-0.10 s
 over three sensor seeds). At the
 paper's top speed of 0.21 m/s the feet are then 0.21 * 0.36 = 0.0756 m apart in x, inside NAO's
 0.08 m limit and well short of the 0.105 m steps that drove the hip pitch to its limit at a CoM
-height of 0.26 m (``/work/shared/notes/nao-sim-facts.md``). NAO's own walk uses step periods of
+height of 0.26 m (docs/walking.md). NAO's own walk uses step periods of
 0.42-0.6 s; the shorter period is what makes 0.21 m/s possible with short steps.
 
 Limits. A footstep is the planar pose of the SOLE CENTRE (the centre of the 0.157 x 0.088 m sole
@@ -23,6 +23,7 @@ measured there between ankle frames; between sole centres the lateral bounds gro
 
 from __future__ import annotations
 
+from zmpwalk.nao import description as nao
 from zmpwalk.settings import ConfigError, param, section
 
 
@@ -55,8 +56,6 @@ class GaitConfig:
         doc="ZMP reference in double support: linear or smoothstep (zero rate at both ends)",
     )
     # --- NAO geometry and stepping limits (sole centres) --------------------------------------
-    sole_length: float = param(0.157, gt=0.0, le=0.5, doc="sole length [m] (nao_parameters sole)")
-    sole_width: float = param(0.088, gt=0.0, le=0.5, doc="sole width [m] (nao_parameters sole)")
     feet_separation: float = param(
         0.112, gt=0.0, le=0.5, doc="lateral distance of the sole centres when standing [m]"
     )
@@ -115,6 +114,16 @@ class GaitConfig:
             raise ConfigError(f"zmp_offset_x = {self.zmp_offset_x!r} must lie inside the sole")
         if abs(self.zmp_offset_y) >= self.sole_width / 2:
             raise ConfigError(f"zmp_offset_y = {self.zmp_offset_y!r} must lie inside the sole")
+
+    @property
+    def sole_length(self) -> float:
+        """Sole length [m]: the NAO's, from :data:`zmpwalk.nao.description.SOLE_SIZE`."""
+        return nao.SOLE_SIZE[0]
+
+    @property
+    def sole_width(self) -> float:
+        """Sole width [m]: the NAO's, from :data:`zmpwalk.nao.description.SOLE_SIZE`."""
+        return nao.SOLE_SIZE[1]
 
     @property
     def step_period_s(self) -> float:

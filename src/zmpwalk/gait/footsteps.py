@@ -24,6 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from zmpwalk.gait.config import GaitConfig
+from zmpwalk.geometry import sole_corners, wrap_angle
 
 __all__ = [
     "SIDES",
@@ -32,7 +33,6 @@ __all__ = [
     "command_limits",
     "clip_command",
     "soles_overlap",
-    "sole_corners",
     "clip_to_reachable",
     "next_footstep",
     "correct_step",
@@ -49,11 +49,6 @@ def other_side(side: str) -> str:
     if side == "right":
         return "left"
     raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-
-
-def _wrap(angle: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _finite(name: str, value: float) -> float:
@@ -122,7 +117,12 @@ class Footstep:
         """Pose of ``other`` in this foot's frame: ``(dx, dy, dtheta)``, dtheta wrapped."""
         c, s = math.cos(self.theta), math.sin(self.theta)
         ex, ey = other.x - self.x, other.y - self.y
-        return (c * ex + s * ey, -s * ex + c * ey, _wrap(other.theta - self.theta))
+        return (c * ex + s * ey, -s * ex + c * ey, wrap_angle(other.theta - self.theta))
+
+    def corners(self, length: float, width: float, margin: float = 0.0) -> np.ndarray:
+        """(4, 2) corners of this sole grown by ``margin`` per side, counter-clockwise."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return sole_corners((self.x, self.y), ((c, -s), (s, c)), length, width, margin)
 
     def point(self, local_x: float, local_y: float) -> tuple[float, float]:
         """World coordinates of a point given in this foot's frame."""
@@ -135,15 +135,6 @@ def _compose(pose: Sequence[float], delta: Sequence[float]) -> tuple[float, floa
     dx, dy, dth = delta
     c, s = math.cos(th), math.sin(th)
     return (x + c * dx - s * dy, y + s * dx + c * dy, th + dth)
-
-
-def sole_corners(foot: Footstep, length: float, width: float, margin: float = 0.0) -> np.ndarray:
-    """(4, 2) corners of the sole rectangle grown by ``margin`` per side, counter-clockwise."""
-    hl, hw = length / 2.0 + margin, width / 2.0 + margin
-    c, s = math.cos(foot.theta), math.sin(foot.theta)
-    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-    rot = np.array([[c, -s], [s, c]])
-    return local @ rot.T + np.array([foot.x, foot.y])
 
 
 def soles_overlap(a: Footstep, b: Footstep, length: float, width: float, gap: float = 0.0) -> bool:

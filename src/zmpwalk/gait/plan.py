@@ -37,9 +37,9 @@ from zmpwalk.gait.footsteps import (
     correct_step,
     next_footstep,
     other_side,
-    sole_corners,
 )
 from zmpwalk.gait.swing import SwingTrajectory
+from zmpwalk.geometry import convex_hull, wrap_angle
 
 __all__ = [
     "Phase",
@@ -268,28 +268,8 @@ def _phase_codes(layout: _Layout, steps: Sequence[Step]) -> np.ndarray:
 
 
 def _mid_pose(a: Footstep, b: Footstep) -> tuple[float, float, float]:
-    dth = (b.theta - a.theta + math.pi) % (2 * math.pi) - math.pi
+    dth = wrap_angle(b.theta - a.theta)
     return (0.5 * (a.x + b.x), 0.5 * (a.y + b.y), a.theta + 0.5 * dth)
-
-
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (monotone chain), counter-clockwise, no repeated end point."""
-    pts = sorted(map(tuple, np.asarray(points, dtype=float)))
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 class WalkPlan:
@@ -338,8 +318,8 @@ class WalkPlan:
         mid1 = _mid_pose(left1, right1)
         # keep the stance yaws continuous with the first and last supports' (unwrapped) yaws
         first = self.steps[0].support
-        mid0 = (mid0[0], mid0[1], first.theta + _wrapped(mid0[2] - first.theta))
-        mid1 = (mid1[0], mid1[1], last.support.theta + _wrapped(mid1[2] - last.support.theta))
+        mid0 = (mid0[0], mid0[1], first.theta + wrap_angle(mid0[2] - first.theta))
+        mid1 = (mid1[0], mid1[1], last.support.theta + wrap_angle(mid1[2] - last.support.theta))
         stand0 = (*_mid_zmp(left0, right0, cfg), *mid0)
         stand1 = (*_mid_zmp(left1, right1, cfg), *mid1)
         supports = [(*_zmp_point(st.support, cfg), st.support.x, st.support.y, st.support.theta)
@@ -526,10 +506,9 @@ class WalkPlan:
     def support_polygon(self, k: int) -> np.ndarray:
         """(n, 2) counter-clockwise vertices of the support polygon at tick ``k``."""
         corners = [
-            sole_corners(f, self.cfg.sole_length, self.cfg.sole_width)
-            for f in self.feet_on_ground(k)
+            f.corners(self.cfg.sole_length, self.cfg.sole_width) for f in self.feet_on_ground(k)
         ]
-        return _hull(np.vstack(corners))
+        return convex_hull(np.vstack(corners))
 
     def foot_poses(
         self, k: int, method: str | None = None, height: float | None = None
@@ -549,10 +528,6 @@ class WalkPlan:
                 )  # fmt: skip
             out[fs.swing_side] = traj.pose(fs.swing_phase)
         return out
-
-
-def _wrapped(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _check_stance(start) -> tuple[Footstep, Footstep]:
