@@ -174,7 +174,7 @@ def test_last_resort_is_the_unconstrained_optimum(monkeypatch):
     failed = QPResult(
         np.full(31, np.nan), "failed", 0, np.nan, np.inf, np.zeros(0, int), np.zeros(1), "exact"
     )
-    monkeypatch.setattr(ctrl._margin_qp, "solve_bounded", lambda *a, **k: failed)
+    monkeypatch.setattr(ctrl.margin_solver, "solve_bounded", lambda *a, **k: failed)
     zeros = np.zeros(101)
     x_y = np.array([0.1, 0.7, 0.0])
     u = ctrl.step(np.zeros(3), x_y, zeros, zeros, zeros)

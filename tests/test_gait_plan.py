@@ -18,6 +18,7 @@ from zmpwalk.gait import (
     plan_walk,
     standing_stance,
 )
+from zmpwalk.gait.plan import WalkPlan, build_steps
 
 CFG = GaitConfig()
 
@@ -240,10 +241,10 @@ def test_step_correction_in_the_planner_shifts_like_a_full_replan():
     assert (t1.x - nominal.x, t1.y - nominal.y) == pytest.approx((0.016, -0.008))
     assert shifted.correct_step(shifted.plan.steps[3].ss_end, (0.02, 0.0), 0.8) is None  # DS
     # the same correction through a full replan from scratch
-    replanned = FootstepPlanner(CFG, 10, (0.15, 0.02, 0.2))
-    replanned._corrections[3] = (0.02, -0.01, 0.8)
-    replanned._replan(3)
-    a, b = shifted.plan, replanned.plan
+    fresh = FootstepPlanner(CFG, 10, (0.15, 0.02, 0.2)).plan
+    commands = [s.command for s in fresh.steps]
+    steps = build_steps(CFG, fresh.timing, fresh.start_stance, commands, {3: (0.02, -0.01, 0.8)})
+    a, b = shifted.plan, WalkPlan(CFG, fresh.timing, fresh.start_stance, steps, fresh.command_clips)
     for name in ("zmp_x", "zmp_y", "theta", "center_x", "center_y", "phase"):
         assert np.allclose(getattr(a, name), getattr(b, name), atol=1e-12), name
     for sa, sb in zip(a.steps, b.steps, strict=True):

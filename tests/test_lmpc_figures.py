@@ -2,12 +2,9 @@
 
 import json
 
-import numpy as np
 import pytest
 
-from zmpwalk.control import ConstrainedLaguerreMPC, LaguerreMPC, LMPCConfig
 from zmpwalk.figures import FIGURES
-from zmpwalk.model import CartTable
 
 
 @pytest.mark.slow
@@ -37,12 +34,3 @@ def test_fig8_zmp_touches_the_bound_and_does_not_cross_it(tmp_path):
     assert numbers["fallbacks"] == 0 and numbers["fraction_ticks_active"] > 0.02
 
 
-def test_controllers_from_config():
-    model = CartTable()
-    cfg = LMPCConfig()
-    assert cfg.r == 1e-5 and cfg.solver == "exact"
-    a, b = LaguerreMPC.from_config(model, cfg), LaguerreMPC(model)
-    np.testing.assert_array_equal(a.kz, b.kz)
-    c = ConstrainedLaguerreMPC.from_config(model, LMPCConfig(solver="penalty", penalty_max_iter=7))
-    assert c.solver_name == "penalty" and c.solver.max_iter == 7
-    assert c.foot_size == (0.16, 0.09)

@@ -62,8 +62,6 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
@@ -74,66 +72,14 @@ from zmpwalk.control.lmpc import (
     validate_weight,
     validate_window,
 )
+from zmpwalk.control.lmpc_result import LMPCSolution, LMPCStats
 from zmpwalk.control.qp import SOLVERS, DaqpSolver, QPResult, make_solver
+from zmpwalk.control.support_rows import SupportRows
 
 __all__ = ["ConstrainedLaguerreMPC", "LMPCSolution", "LMPCStats"]
 
 _NO_ROWS = np.zeros(0, dtype=np.intp)
 _NO_ROWS.setflags(write=False)
-
-
-class LMPCSolution(NamedTuple):
-    """Outcome of one tick of :class:`ConstrainedLaguerreMPC`.
-
-    ``status``: ``"unconstrained"`` (the unconstrained optimum satisfies every row; no QP was
-    solved), ``"optimal"`` (exact solver), ``"feasible"`` (penalty method converged),
-    ``"fallback_relaxed"`` or ``"fallback_unconstrained"`` (see the module docstring).
-    ``qp_status``: the solver's status (``None`` if no QP was solved). ``iterations``: solver
-    iterations (0 without a QP). ``active_rows``: indices of the two-sided rows at a bound
-    (``0..Np-1`` the long side, ``Np..2Np-1`` the wide side; predicted sample
-    ``m = index % Np + 1``).
-    ``max_violation`` [m]: largest excursion of the predicted ZMP error beyond the rectangle for the
-    applied ``eta``. ``objective``: ``eta^T H eta + f^T eta``; ``cost``: the horizon cost
-    ``||Z_ref - Z||^2 + eta^T R_L eta`` (objective plus the constant). ``fallback``: whether a
-    fallback was used. ``relaxation`` [m]: the margin the rectangle was grown by
-    (``"fallback_relaxed"``; 0 otherwise).
-    """
-
-    status: str
-    qp_status: str | None
-    iterations: int
-    active_rows: np.ndarray
-    max_violation: float
-    objective: float
-    cost: float
-    fallback: bool
-    relaxation: float = 0.0
-
-    @property
-    def n_active(self) -> int:
-        return int(len(self.active_rows))
-
-
-@dataclass
-class LMPCStats:
-    """Cumulative counts since construction or :meth:`ConstrainedLaguerreMPC.reset_stats`."""
-
-    ticks: int = 0
-    unconstrained: int = 0  # ticks where the unconstrained optimum satisfied every row
-    qp_solves: int = 0  # ticks where the unconstrained optimum violated some row
-    active_ticks: int = 0  # ticks that ended with at least one row at its bound
-    fallbacks: int = 0
-    fallback_relaxed: int = 0
-    fallback_unconstrained: int = 0
-    infeasible: int = 0  # QP statuses seen
-    iteration_limit: int = 0
-    failed: int = 0
-    orientation_updates: int = 0  # ticks whose orientation window differed from the previous
-    constraint_builds: int = 0  # A_c (re)builds: on a new window, only when a QP is needed
-    max_iterations: int = 0
-    max_active: int = 0
-    max_violation: float = 0.0
-    statuses: dict = field(default_factory=dict)
 
 
 def _validate_foot_size(foot_size) -> tuple[float, float]:
@@ -197,7 +143,7 @@ class ConstrainedLaguerreMPC:
         self.solver_name = solver
         self.slack_weight = validate_weight(slack_weight, "slack_weight")
 
-        np_, nb = self.horizon, self.n
+        nb = self.n
         self.Ae, self.be, self.ce = axis.Ae, axis.be, axis.ce
         self.T, self.Phi = axis.T, axis.Phi
         self.H = np.zeros((2 * nb, 2 * nb))
@@ -205,6 +151,12 @@ class ConstrainedLaguerreMPC:
         self.H[nb:, nb:] = axis.H
         self.gain = axis.gain
         self.spectral_radius = axis.spectral_radius
+        self._setup_prediction_maps(model)
+        self._setup_solvers(axis, solver, solver_options)
+        self._setup_buffers()
+
+    def _setup_prediction_maps(self, model) -> None:
+        """The per-axis maps from the states to the predicted error (eqs. 17, 25, 26)."""
         # Precomputed maps, per axis (rows of (2, .) arrays):
         #   d   = T x_e - Z_ref = [x(k), x(k-1)] @ map_d - Z_ref   (eqs. 17, 25), with
         #         x_e = [x(k) - x(k-1); c^T x(k)]
@@ -226,6 +178,9 @@ class ConstrainedLaguerreMPC:
         self._c = np.asarray(model.c, float)
         self._a_inv = np.linalg.inv(np.asarray(model.A, float))
 
+    def _setup_solvers(self, axis: LaguerreMPC, solver: str, solver_options: dict | None) -> None:
+        """The main QP solver, the exact solver in whitened variables and the fallback's."""
+        np_, nb = self.horizon, self.n
         # daqp works on eta = R^-1 z with 2H = R^T R (R = blkdiag(R_b, R_b), upper triangular):
         # min 1/2 z^T z + (R^-T f)^T z s.t. lower <= M z <= upper, M = A_c R^-1. Its Hessian is
         # then the identity (daqp skips the factorisation and the products with R^-1 when the
@@ -245,11 +200,12 @@ class ConstrainedLaguerreMPC:
             self.solver.setup(self.H, None)
             self._exact = DaqpSolver()
         self._exact.setup(0.5 * np.eye(2 * nb), None)  # z-space: daqp gets 2 (I / 2) = I
-        self._margin_qp = DaqpSolver()  # [s; z]: min w s^2 + 1/2 z^T z
+        # the fallback's margin QP in [s; z]: min w s^2 + 1/2 z^T z (public: tests inject faults)
+        self.margin_solver = DaqpSolver()
         h1 = np.zeros((2 * nb + 1, 2 * nb + 1))
         h1[0, 0] = self.slack_weight
         h1[1:, 1:] = 0.5 * np.eye(2 * nb)
-        self._margin_qp.setup(h1, None)
+        self.margin_solver.setup(h1, None)
         self._margin_rows_build = -1  # build of M the margin rows belong to
         self._f1 = np.zeros(2 * nb + 1)
         self._relax_upper = np.empty(2 * np_)
@@ -257,34 +213,19 @@ class ConstrainedLaguerreMPC:
         self.relaxation_margin = (1e-3, 1e-6)  # s -> s (1 + rel) + abs
         self._tol = self.solver.feasibility_tol
 
+    def _setup_buffers(self) -> None:
+        """The support rectangles, the constraint rows and the per-tick work arrays."""
+        np_, nb = self.horizon, self.n
         sx, sy = self.foot_size
         self._half2 = np.array([[sx / 2] * np_, [sy / 2] * np_])  # (2, Np)
         self._half = self._half2.reshape(-1)
-        self._theta_key = None  # bytes of the cached orientation window theta[1:]
         self._ac_stale = True  # A_c not yet built for the cached window
         self._m_stale = True  # M = A_c R^-1 not yet built for the cached window
         self._window_built = False  # one of them built for this window (constraint_builds)
         self._m_builds = 0  # builds of M (the margin rows follow them)
         self.A_c = np.zeros((2 * np_, 2 * nb))
         self._m_rows = np.zeros((2 * np_, 2 * nb))  # M = A_c R^-1
-        # R(theta_m)^T per sample, [[c, s], [-s, c]], in a mirrored ring: plan sample q at ring
-        # positions q and q + Np, so the window starting at position p is the slice [p, p + Np).
-        # A window that slides by one sample costs one cos/sin; other changes recompute it all.
-        self._ring0 = np.empty((2, 2 * np_))  # [c; -s]: the first column of R^T
-        self._ring1 = np.empty((2, 2 * np_))  # [s; c]: the second one
-        self._views0 = [self._ring0[:, p : p + np_] for p in range(np_)]
-        self._views1 = [self._ring1[:, p : p + np_] for p in range(np_)]
-        self._coef = np.empty((2, np_, 2, 1))  # [i, m, j]: block (i, j) of R(theta_m)^T
-        # Phi and Phi R_b^-1 repeated per block, for A_c / M = coef * basis (one product)
-        self._phi_blocks = np.ascontiguousarray(
-            np.broadcast_to(self.Phi[None, :, None, :], (2, np_, 2, nb))
-        )
-        self._phi_r_blocks = np.ascontiguousarray(
-            np.broadcast_to(self._phi_r[None, :, None, :], (2, np_, 2, nb))
-        )
-        self._ring_pos = 0
-        self._same_run = 0  # trailing samples of the window equal to its last one
-        self._rot_const = None  # R(theta)^T if theta is constant over the window
+        self._rows = SupportRows(np_, {"ac": self.Phi, "m": self._phi_r})
         # per-tick buffers
         self._window_shape = (np_ + 1,)
         self._xx = np.zeros((2, 6))  # x(k) and x(k-1) per axis, in the halves given by _slot
@@ -298,7 +239,6 @@ class ConstrainedLaguerreMPC:
         self._d_flat = self._d.reshape(-1)
         self._err = np.empty((2, np_))
         self._err_flat = self._err.reshape(-1)
-        self._tmp = np.empty((2, np_))
         self._rot = np.empty((2, np_))
         self._rot_flat = self._rot.reshape(-1)
         self._excess = np.empty((2, np_))
@@ -345,7 +285,7 @@ class ConstrainedLaguerreMPC:
         self._u_prev[:] = 0.0
         self._started = False
         self.last_solution = None
-        for solver in (self.solver, self._exact, self._margin_qp):
+        for solver in (self.solver, self._exact, self.margin_solver):
             if hasattr(solver, "cold_start"):  # a reset controller repeats a fresh one exactly
                 solver.cold_start()
 
@@ -358,63 +298,24 @@ class ConstrainedLaguerreMPC:
 
     # ------------------------------------------------------------ constraints
     def _set_orientation(self, theta_future: np.ndarray, key: bytes) -> None:
-        """Cache ``cos``/``sin`` of ``theta(k+1..k+Np)``; ``A_c`` is rebuilt lazily.
-
-        If the window is the previous one slid by one sample (the usual case: the plan moves on
-        by one tick), only the new last sample's ``cos``/``sin`` are computed (ring buffer).
-        """
-        old = self._theta_key
-        np_ = self.horizon
-        r0, r1 = self._ring0, self._ring1
-        if old is not None and key[:-8] == old[8:]:  # slid by one sample
-            th = float(theta_future[-1])
-            if not math.isfinite(th):
-                raise ValueError("theta must be finite")
-            c, sn = math.cos(th), math.sin(th)
-            p = self._ring_pos  # the sample leaving the window: its slots take the new one
-            q = p + np_
-            r0[0, p] = r0[0, q] = r1[1, p] = r1[1, q] = c
-            r1[0, p] = r1[0, q] = sn
-            r0[1, p] = r0[1, q] = -sn
-            self._ring_pos = p + 1 if p + 1 < np_ else 0
-            self._same_run = self._same_run + 1 if key[-8:] == old[-8:] else 1
-        else:
-            if not math.isfinite(float(theta_future.sum())):
-                raise ValueError("theta must be finite")
-            np.cos(theta_future, out=r0[0, :np_])
-            np.sin(theta_future, out=r1[0, :np_])
-            r1[1, :np_] = r0[0, :np_]
-            np.negative(r1[0, :np_], out=r0[1, :np_])
-            self._ring_pos = 0
-            differs = np.flatnonzero(theta_future != theta_future[-1])
-            self._same_run = np_ - 1 - int(differs[-1]) if len(differs) else np_
-        if self._same_run >= np_:  # one orientation over the whole window
-            p = self._ring_pos
-            self._rot_const = np.array([[r0[0, p], r1[0, p]], [r0[1, p], r1[1, p]]])
-        else:
-            self._rot_const = None
-        self._theta_key = key
+        """New orientation window ``theta(k+1..k+Np)``: the rows are rebuilt lazily."""
+        self._rows.set_orientation(theta_future, key)
         self._ac_stale = self._m_stale = True
         self._window_built = False
         self.stats.orientation_updates += 1
+
+    def _rotate(self, e: np.ndarray, out: np.ndarray) -> np.ndarray:
+        return self._rows.rotate(e, out)
 
     def _count_build(self) -> None:
         if not self._window_built:
             self._window_built = True
             self.stats.constraint_builds += 1
 
-    def _rows_from(self, blocks: np.ndarray, out: np.ndarray) -> None:
-        """``[E B, F B; -F B, E B]`` into ``out`` (2 Np x 2n); ``blocks``: ``B`` (Np x n) tiled
-        as ``(2, Np, 2, n)``."""
-        coef, p = self._coef, self._ring_pos
-        coef[:, :, 0, 0] = self._views0[p]
-        coef[:, :, 1, 0] = self._views1[p]
-        np.multiply(coef, blocks, out=out.reshape(blocks.shape))
-
     def _need_ac(self) -> None:
         """Rows of eq. 29, two-sided: ``A_c = [E Phi, F Phi; -F Phi, E Phi]`` (eq. 29)."""
         if self._ac_stale:
-            self._rows_from(self._phi_blocks, self.A_c)
+            self._rows.build("ac", self.A_c)
             if self.solver is not self._exact:
                 self.solver.setup(None, self.A_c)
             self._ac_stale = False
@@ -423,7 +324,7 @@ class ConstrainedLaguerreMPC:
     def _need_m(self) -> None:
         """The rows of eq. 29 in daqp's variables: ``M = A_c R^-1`` (from ``Phi R_b^-1``)."""
         if self._m_stale:
-            self._rows_from(self._phi_r_blocks, self._m_rows)
+            self._rows.build("m", self._m_rows)
             self._exact.setup(None, self._m_rows)
             self._m_stale = False
             self._m_builds += 1
@@ -433,20 +334,10 @@ class ConstrainedLaguerreMPC:
         """``A_c`` (2 Np x 2n) for an orientation window (length horizon + 1), for inspection."""
         theta = self._check_window(theta, "theta")
         key = theta[1:].tobytes()
-        if key != self._theta_key:
+        if key != self._rows.key:
             self._set_orientation(theta[1:], key)
         self._need_ac()
         return self.A_c.copy()
-
-    def _rotate(self, e: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Errors ``e`` (2, Np) in the support frames: ``[c e_x + s e_y; c e_y - s e_x]``."""
-        if self._rot_const is not None:  # one orientation over the whole window
-            return np.dot(self._rot_const, e, out=out)
-        p = self._ring_pos
-        np.multiply(self._views0[p], e[0], out=out)  # [c; -s] e_x
-        np.multiply(self._views1[p], e[1], out=self._tmp)  # [s; c] e_y
-        np.add(out, self._tmp, out=out)
-        return out
 
     # ------------------------------------------------------------------- step
     def step(
@@ -481,7 +372,7 @@ class ConstrainedLaguerreMPC:
             np.dot(self._halves[slot], self._a_inv.T, out=self._x_tmp)
             self._halves[1 - slot][:] = self._x_tmp
         key = theta[1:].tobytes()
-        if key != self._theta_key:
+        if key != self._rows.key:
             self._set_orientation(theta[1:], key)
 
         d = self._d  # T x_e - Z_ref per axis (eqs. 17, 25)
@@ -620,7 +511,7 @@ class ConstrainedLaguerreMPC:
             a1[m:, 0] = 1.0
             a1[:m, 1:] = self._m_rows
             a1[m:, 1:] = self._m_rows
-            self._margin_qp.setup(None, a1)
+            self.margin_solver.setup(None, a1)
             self._margin_rows_build = self._m_builds
             self._u1 = np.empty(2 * m + 1)  # first element: simple bound on s
             self._l1 = np.empty(2 * m + 1)
@@ -631,7 +522,7 @@ class ConstrainedLaguerreMPC:
         u1[m + 1 :] = 1e30
         l1[m + 1 :] = lower
         np.dot(self._eta2, self._r_b_t, out=self._f1[1:].reshape(2, nb))  # z_unc
-        first = self._margin_qp.solve_bounded(self._f1, u1, l1)
+        first = self.margin_solver.solve_bounded(self._f1, u1, l1)
         iters = first.iterations
         if not first.ok or not np.all(np.isfinite(first.x)):
             return None, 0.0, iters
@@ -680,7 +571,7 @@ class ConstrainedLaguerreMPC:
         return validate_window(arr, self.horizon, name)
 
     def _diagnose(self, x_x, x_y, zref_x, zref_y, theta) -> None:
-        self._theta_key = None  # do not keep a non-finite orientation window cached
+        self._rows.key = None  # do not keep a non-finite orientation window cached
         pairs = (("x_x", x_x), ("x_y", x_y), ("zref_x", zref_x), ("zref_y", zref_y))
         for name, arr in (*pairs, ("theta", theta)):
             if not np.all(np.isfinite(arr)):

@@ -234,12 +234,6 @@ class LaguerreMPC:
         """The last jerk returned by :meth:`step` (0 after :meth:`reset`)."""
         return self._u_prev
 
-    def augmented_state(self, x: np.ndarray) -> np.ndarray:
-        """``x_e(k) = [x - x(k-1); c^T x]`` for the next :meth:`step` (eq. 17), without stepping."""
-        x = self._check_state(x, "x")
-        x_prev = np.array(self._x_prev_list) if self._started else self._a_inv @ x
-        return np.concatenate([x - x_prev, [float(np.asarray(self.model.c) @ x)]])
-
     def coefficients(self, xe: np.ndarray, zref: np.ndarray) -> np.ndarray:
         """The optimal Laguerre coefficients ``eta`` (eq. 26) for augmented state ``xe``."""
         xe = np.asarray(xe, dtype=float)

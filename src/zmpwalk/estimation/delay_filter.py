@@ -120,9 +120,9 @@ class DelayKalmanFilter:
         if not (np.all(np.isfinite(dz)) and np.all(np.isfinite(y))):
             name = "zmp_increment" if not np.all(np.isfinite(dz)) else "z_fsr_delayed"
             raise ValueError(f"{name} must be finite")
-        return self._advance(dz, y)
+        return self.advance_unchecked(dz, y)
 
-    def _advance(self, dz: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def advance_unchecked(self, dz: np.ndarray, y: np.ndarray) -> np.ndarray:
         """:meth:`update` without the input checks (``dz``, ``y``: finite, shape ``(axes,)``)."""
         buf = self._increments
         head = self._head

@@ -92,6 +92,11 @@ class _PredictorObserver:
 
     _n: int
 
+    @property
+    def n_states(self) -> int:
+        """Length of the state vector (3, or 4 with the ZMP bias)."""
+        return self._n
+
     def _setup(self, a, b, c_m, phi, q, r, x0) -> None:
         self.A = a
         self.b = b
@@ -271,12 +276,12 @@ class EstimatorChain:
         self._cls = BiasObserver if cfg.bias_state else LuenbergerObserver
         self.design = self._cls.from_config(model, cfg, gx=gx)  # the per-axis observer design
         obs = self.design
-        n = obs._n
+        n = obs.n_states
         self._n = n
         # x(k+1)^T = [x^T, u, y^T] @ [F^T; b^T; L^T]; one more column gives the predicted FSR
         # reading C_m[1] x(k+1) of the new estimate
         self._fsr_row = obs.c_m[1].copy()
-        step = np.vstack((obs._f.T, obs._b[None, :], obs._l.T))
+        step = np.vstack((obs.error_matrix.T, obs.b[None, :], obs.gain.T))
         self._step_matrix = np.column_stack((step, step @ self._fsr_row))
         self._zmp_row = model.c.copy()  # bias-free ZMP c^T x[:3]
         self._buffer = np.zeros((2, n + 3))  # [x_hat^T | u | c_ENC | z_sync] per axis
@@ -289,7 +294,7 @@ class EstimatorChain:
         out = []
         for axis in range(2):
             obs = copy.copy(self.design)
-            obs._x = self._buffer[axis, : self._n].copy()
+            obs.reset(self._buffer[axis, : self._n])
             out.append(obs)
         return out
 
@@ -338,7 +343,7 @@ class EstimatorChain:
         buf, n = self._buffer, self._n
         if self.delay_filter is not None:
             predicted = self._predicted
-            z_sync = self.delay_filter._advance(predicted - self._previous, zmp_fsr)
+            z_sync = self.delay_filter.advance_unchecked(predicted - self._previous, zmp_fsr)
             self._previous = predicted
         else:
             z_sync = zmp_fsr

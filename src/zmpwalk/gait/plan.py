@@ -22,8 +22,6 @@ ZMP in a sole is the sole centre shifted by ``zmp_offset_x`` forward and ``zmp_o
 from __future__ import annotations
 
 import dataclasses
-import enum
-import functools
 import math
 from collections.abc import Sequence
 
@@ -39,6 +37,7 @@ from zmpwalk.gait.footsteps import (
     other_side,
 )
 from zmpwalk.gait.swing import SwingTrajectory
+from zmpwalk.gait.timeline import Phase, PhaseTiming, phase_codes, sample_layout
 from zmpwalk.geometry import convex_hull, wrap_angle
 
 __all__ = [
@@ -49,66 +48,10 @@ __all__ = [
     "FootState",
     "WalkPlan",
     "plan_walk",
+    "build_steps",
     "FootstepPlanner",
     "standing_stance",
 ]
-
-
-class Phase(enum.IntEnum):
-    """Contact phase of a sample."""
-
-    DOUBLE = 0
-    LEFT_SUPPORT = 1
-    RIGHT_SUPPORT = 2
-
-
-def _ticks(name: str, seconds: float, ts: float, minimum: int) -> int:
-    n = round(seconds / ts)
-    if abs(n * ts - seconds) > 1e-9 * max(1.0, seconds):
-        raise ValueError(f"{name} = {seconds!r} s must be a whole number of ticks of ts = {ts!r} s")
-    if n < minimum:
-        raise ValueError(f"{name} = {seconds!r} s must last at least {minimum} tick(s) of {ts!r} s")
-    return int(n)
-
-
-@dataclasses.dataclass(frozen=True)
-class PhaseTiming:
-    """Phase durations in ticks."""
-
-    ts: float
-    initial_stand: int
-    initial_shift: int
-    single: int
-    double: int
-    final_shift: int
-    final_stand: int
-
-    @classmethod
-    def from_config(cls, cfg: GaitConfig, ts: float) -> PhaseTiming:
-        """Durations of ``cfg`` in ticks of ``ts`` (each must be a whole number of ticks)."""
-        if isinstance(ts, bool) or not isinstance(ts, (int, float)) or not math.isfinite(ts):
-            raise ValueError(f"ts must be a finite number, got {ts!r}")
-        if ts <= 0:
-            raise ValueError(f"ts must be > 0, got {ts!r}")
-        ts = float(ts)
-        return cls(
-            ts=ts,
-            initial_stand=_ticks("initial_stand_s", cfg.initial_stand_s, ts, 0),
-            initial_shift=_ticks("initial_shift_s", cfg.initial_shift_s, ts, 1),
-            single=_ticks("single_support_s", cfg.single_support_s, ts, 1),
-            double=_ticks("double_support_s", cfg.double_support_s, ts, 1),
-            final_shift=_ticks("final_shift_s", cfg.final_shift_s, ts, 1),
-            final_stand=_ticks("final_stand_s", cfg.final_stand_s, ts, 0),
-        )
-
-    def ss_begin(self, step_index: int) -> int:
-        """First tick of the single support of step ``step_index``."""
-        return self.initial_stand + self.initial_shift + step_index * (self.single + self.double)
-
-    def n_samples(self, n_steps: int) -> int:
-        """Length of a plan of ``n_steps`` steps."""
-        last = self.ss_begin(n_steps - 1) + self.single
-        return last + self.final_shift + self.final_stand
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,10 +67,6 @@ class Step:
     ss_begin: int
     ss_end: int
     clipped: tuple[str, ...] = ()
-
-    @property
-    def support_side(self) -> str:
-        return self.support.side
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,64 +148,6 @@ def _mid_zmp(left: Footstep, right: Footstep, cfg: GaitConfig) -> tuple[float, f
     return (0.5 * (ax + bx), 0.5 * (ay + by))
 
 
-@dataclasses.dataclass(frozen=True)
-class _Layout:
-    """Sample-to-segment map of a plan (depends only on the timing and the step count)."""
-
-    segment: np.ndarray  # segment index per sample
-    weight: np.ndarray  # interpolation weight per sample (1 in hold segments)
-    step_of: np.ndarray  # step in progress / next step per sample (-1: none left)
-    support_step: np.ndarray  # step whose single support a sample is in (-1: double support)
-    times: np.ndarray
-
-
-@functools.lru_cache(maxsize=32)
-def _layout(timing: PhaseTiming, n_steps: int, smooth: bool) -> _Layout:
-    """Segments: stand, shift, then per step (single support, double support), final stand.
-
-    The last step's double support is the final shift. Blend weights are ``(i + 1) / n`` for
-    sample ``i`` of an ``n``-sample double support (smoothstep of it if ``smooth``).
-    """
-    tm = timing
-    lengths = [tm.initial_stand, tm.initial_shift]
-    blend = [False, True]
-    step_of = [0, 0]
-    for j in range(n_steps):
-        lengths += [tm.single, tm.double if j + 1 < n_steps else tm.final_shift]
-        blend += [False, True]
-        step_of += [j, j + 1 if j + 1 < n_steps else -1]
-    lengths.append(tm.final_stand)
-    blend.append(False)
-    step_of.append(-1)
-    lengths_a = np.array(lengths)
-    segment = np.repeat(np.arange(len(lengths)), lengths_a)
-    starts = np.cumsum(lengths_a) - lengths_a
-    local = np.arange(segment.size) - starts[segment]
-    weight = (local + 1) / np.maximum(lengths_a[segment], 1)
-    if smooth:
-        weight = weight * weight * (3.0 - 2.0 * weight)
-    weight = np.where(np.array(blend)[segment], weight, 1.0)
-    single = (segment >= 2) & (segment % 2 == 0) & (segment < 2 + 2 * n_steps)
-    support_step = np.where(single, (segment - 2) // 2, -1)
-    arrays = [segment, weight, np.array(step_of, dtype=np.int32)[segment], support_step,
-              np.arange(segment.size) * tm.ts]  # fmt: skip
-    for arr in arrays:
-        arr.flags.writeable = False
-    return _Layout(*arrays)
-
-
-def _phase_codes(layout: _Layout, steps: Sequence[Step]) -> np.ndarray:
-    codes = np.array(
-        [
-            int(Phase.LEFT_SUPPORT if s.support.side == "left" else Phase.RIGHT_SUPPORT)
-            for s in steps
-        ]
-        + [int(Phase.DOUBLE)],
-        dtype=np.int8,
-    )
-    return codes[layout.support_step]  # index -1 picks the DOUBLE code
-
-
 def _mid_pose(a: Footstep, b: Footstep) -> tuple[float, float, float]:
     dth = wrap_angle(b.theta - a.theta)
     return (0.5 * (a.x + b.x), 0.5 * (a.y + b.y), a.theta + 0.5 * dth)
@@ -309,7 +190,7 @@ class WalkPlan:
     # ---------------------------------------------------------------- construction of arrays
     def _fill(self) -> None:
         cfg, n = self.cfg, self.n_samples
-        layout = _layout(self.timing, len(self.steps), cfg.zmp_transition == "smooth")
+        layout = sample_layout(self.timing, len(self.steps), cfg.zmp_transition == "smooth")
         # per segment: start and end values of (zmp_x, zmp_y, center_x, center_y, theta)
         left0, right0 = self.start_stance
         last = self.steps[-1]
@@ -338,7 +219,7 @@ class WalkPlan:
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": _phase_codes(layout, self.steps),
+            "phase": phase_codes(layout, self.steps),
         }  # fmt: skip
         for name, arr in arrays.items():
             if arr.shape != (n,) or not np.all(np.isfinite(arr)):
@@ -346,7 +227,7 @@ class WalkPlan:
             arr = np.ascontiguousarray(arr)
             arr.flags.writeable = False
             setattr(self, name, arr)
-        self._step_of = layout.step_of
+        self.step_of = layout.step_of
         self.times = layout.times
         self._tail = {name: getattr(self, name)[-1] for name in arrays}
         self._names = tuple(arrays)
@@ -371,7 +252,7 @@ class WalkPlan:
         """The whole plan as one window."""
         return self.window(0, self.n_samples, extend=False)
 
-    def _check_tick(self, k: int) -> int:
+    def check_tick(self, k: int) -> int:
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
             raise ValueError(f"k must be an integer tick, got {k!r}")
         if not 0 <= k < self.n_samples:
@@ -385,7 +266,7 @@ class WalkPlan:
         horizon at the end of a walk); with ``extend=False`` a window reaching past the end is a
         ``ValueError``. A start ``k`` outside the plan is always a ``ValueError``.
         """
-        k = self._check_tick(k)
+        k = self.check_tick(k)
         if isinstance(length, bool) or not isinstance(length, (int, np.integer)) or length < 1:
             raise ValueError(f"length must be an integer >= 1, got {length!r}")
         end = k + int(length)
@@ -447,7 +328,7 @@ class WalkPlan:
             if last.target.side == "left"
             else (last.support, last.target)
         )
-        layout = _layout(self.timing, len(steps), self.cfg.zmp_transition == "smooth")
+        layout = sample_layout(self.timing, len(steps), self.cfg.zmp_transition == "smooth")
         seg = 3 + 2 * j  # the double support after step j
         ramp = np.where(
             layout.segment > seg, 1.0, np.where(layout.segment == seg, layout.weight, 0.0)
@@ -472,15 +353,10 @@ class WalkPlan:
             self._trajectories[step_index] = traj
         return traj
 
-    def step_at(self, k: int) -> Step | None:
-        """The step in progress at tick ``k`` (in double support: the next step, or None)."""
-        j = int(self._step_of[self._check_tick(k)])
-        return None if j < 0 else self.steps[j]
-
     def foot_state(self, k: int) -> FootState:
         """Contact state at tick ``k`` (see :class:`FootState`)."""
-        k = self._check_tick(k)
-        j = int(self._step_of[k])
+        k = self.check_tick(k)
+        j = int(self.step_of[k])
         code = Phase(int(self.phase[k]))
         if j < 0:
             left, right = self.final_stance
@@ -556,7 +432,7 @@ def _first_swing_side(command: Sequence[float]) -> str:
     return "left"
 
 
-def _build_steps(
+def build_steps(
     cfg: GaitConfig,
     timing: PhaseTiming,
     start: tuple[Footstep, Footstep],
@@ -564,7 +440,9 @@ def _build_steps(
     corrections: dict[int, tuple[float, float, float]],
     kept: Sequence[Step] = (),
 ) -> list[Step]:
-    """Steps ``len(kept) ..`` from the state the kept steps leave (pure function)."""
+    """The steps of a walk (pure function): ``commands[j]`` per step, ``corrections[j] =
+    (ex, ey, kp)`` the step correction of step ``j`` (eq. 36); steps ``len(kept) ..`` are planned
+    from the state the ``kept`` steps leave."""
     steps = list(kept)
     if steps:
         feet = {steps[-1].target.side: steps[-1].target, steps[-1].support.side: steps[-1].support}
@@ -632,7 +510,7 @@ class FootstepPlanner:
         self._clips = [clip]
         self._commands = [clip.applied] * (self.n_steps - 1) + [(0.0, 0.0, 0.0)]
         self._corrections: dict[int, tuple[float, float, float]] = {}
-        self._steps = _build_steps(self.cfg, self.timing, self.start, self._commands, {})
+        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {})
         self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
 
     @property
@@ -640,7 +518,7 @@ class FootstepPlanner:
         return self._plan
 
     def _replan(self, first: int) -> None:
-        self._steps = _build_steps(
+        self._steps = build_steps(
             self.cfg,
             self.timing,
             self.start,
@@ -685,10 +563,10 @@ class FootstepPlanner:
         """
         kp = self.cfg.step_correction_gain if kp is None else kp
         plan = self._plan
-        k = plan._check_tick(k)
+        k = plan.check_tick(k)
         if plan.phase[k] == Phase.DOUBLE:
             return None
-        j = int(plan._step_of[k])
+        j = int(plan.step_of[k])
         if len(zmp_error_xy) != 2:
             raise ValueError(f"zmp_error_xy must hold 2 values (x, y), got {len(zmp_error_xy)}")
         ex, ey = zmp_error_xy

@@ -184,9 +184,6 @@ class SimLog:
         e = self.zmp[start:] - self.zref[start:]
         return np.sqrt(np.mean(e**2, axis=0))
 
-    def zmp_max_error(self, start: int = 0) -> np.ndarray:
-        return np.max(np.abs(self.zmp[start:] - self.zref[start:]), axis=0)
-
     def max_abs_jerk(self, start: int = 0) -> np.ndarray:
         return np.max(np.abs(self.u[start:]), axis=0)
 
