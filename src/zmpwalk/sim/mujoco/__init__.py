@@ -18,3 +18,14 @@ import os as _os
 _HAS_DISPLAY = _os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")
 if not (_os.environ.get("MUJOCO_GL") or _HAS_DISPLAY):
     _os.environ["MUJOCO_GL"] = "egl"
+
+
+def require_mujoco():
+    """The ``mujoco`` module, or an ``ImportError`` that says how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise ImportError(
+            "the simulated NAO needs MuJoCo, which is not installed: pip install 'zmpwalk[sim]'"
+        ) from exc
+    return mujoco

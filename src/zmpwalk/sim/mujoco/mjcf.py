@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-import mujoco
+from zmpwalk.sim.mujoco import require_mujoco
+
+mujoco = require_mujoco()
 import numpy as np
 
 from zmpwalk.nao import description as nao

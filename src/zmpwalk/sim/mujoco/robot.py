@@ -26,7 +26,9 @@ import sys
 import time
 from collections.abc import Iterable, Mapping
 
-import mujoco
+from zmpwalk.sim.mujoco import require_mujoco
+
+mujoco = require_mujoco()
 import numpy as np
 
 from zmpwalk.nao import description as nao
