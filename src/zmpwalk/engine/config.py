@@ -1,34 +1,14 @@
-"""Configuration of the walk engine (the 100 Hz loop).
+"""Configuration of the walk engine (the 100 Hz loop): which controller, the command, the stages.
 
 ``feedback_gain``: the controllers act on ``x_cmd + gain (x_est - x_cmd)``, the commanded model
 state corrected by a fraction of the estimated deviation of the real CoM (a two-degree-of-freedom
-form of the paper's Fig. 10: for the linear controllers, ``u(x_cmd + g d) = u(x_cmd) - g K d``).
-The paper feeds back the estimate itself (``gain = 1``). On the simulated NAO that loop is
-unstable: the real CoM follows the commanded one through the servos' compliance and a ~1.3 Hz
-whole-body rocking mode, and gains designed for the cart-table (preview Gx ~ 2.3e4) excite it;
-walks fall within 1-3 s for gains of 0.3 and 1.0 (docs/walking.md).
-
-The default 0.05 keeps a margin below the onset of a limit cycle at the gait's two-step period
-(0.72 s, 1.4 Hz, next to that mode). With gain 0 the estimated deviation is a periodic +-11 mm
-(the real CoM lags the command); feeding it back amplifies it (19 mm at 0.05, 24 mm at 0.07) and
-from ~0.08 it grows step after step until the ZMP saturates at the sole edges (40-60 mm at 0.1 in
-every walk; in sideways walks of both LMPCs the torso rocked up to 0.4-0.6 rad and 3 of 12 runs
-fell after their last step). Pushes of 8-16 N for 0.1 s gave the same outcomes at 0, 0.05 and 0.1.
-
-``command_from``: how the next commanded CoM state is formed. ``"model"`` integrates the jerk
-into a model state of its own, ``x_cmd <- A x_cmd + b u``; with a gain near 1 that integrator
-runs open loop next to the estimate and walks fall within 1-3 s (docs/walking.md).
-``"controlled"`` propagates the state the controller acted on, ``x_cmd <- A x_ctrl + b u``; with
-``feedback_gain = 1`` this is the paper's ``A x_est + b u`` (the IK target is one model step
-ahead of the estimate).
-
-``stabilizer_*``: a balance damping inner loop (:mod:`zmpwalk.nao.stabilizer`): the support
-ankle's pitch/roll targets get ``k_gyro * torso rate + k_tilt * torso tilt error`` from the IMU.
-It damps the body's ~1.7 Hz lean on the compliant ankle servos. Measured (docs/walking.md): with
-``command_from = "controlled"``, ``feedback_gain = 1``, gyro (0.03, 0.03) and tilt (1, 1) the
-constrained LMPC walks (0.14 m/s straight, sideways, turning: 3/3 seeds; 0.21 m/s: 2/3); preview
-control and the unconstrained LMPC still fall at gains above ~0.3. With the ``"model"`` command
-and gain 0.1 the stabilizer made the default walks fall, so the defaults keep it off.
+form of the paper's Fig. 10: for the linear controllers ``u(x_cmd + g d) = u(x_cmd) - g K d``);
+``1`` feeds back the estimate itself, as the paper does. ``command_from`` chooses how the next
+commanded CoM state is formed: ``"model"`` integrates the jerk into a model state of its own
+(``x_cmd <- A x_cmd + b u``), ``"controlled"`` propagates the state the controller acted on
+(``x_cmd <- A x_ctrl + b u``; with gain 1 the paper's ``A x_est + b u``). ``stabilizer_*``: the IMU
+damping loop on the support ankle (:mod:`zmpwalk.nao.stabilizer`). Why the defaults are what they
+are, with the measurements behind them: docs/walking.md ("Choices made to walk", "Findings").
 """
 
 from __future__ import annotations

@@ -29,7 +29,13 @@ class EstimationConfig:
     )
     bias_state: bool = param(True, doc="estimate a constant ZMP bias (eqs. 37-39)")
     delay_filter: bool = param(True, doc="Kalman filter compensating the FSR delay (section VI)")
-    fsr_delay_samples: int = param(5, ge=0, le=50, doc="FSR delay d [samples] (paper: 5 = 50 ms)")
+    fsr_delay_samples: int = param(
+        5,
+        ge=0,
+        le=50,
+        doc="FSR delay d [samples] the delay filter is designed for (paper: 5 = 50 ms); the "
+        "robot's own delay is a property of the robot (sensors.fsr_delay_samples in simulation)",
+    )
     delay_process_var: float = param(
         1e-6, gt=0.0, doc="delay filter: variance of the observer's ZMP increment error [m^2]"
     )

@@ -1,27 +1,10 @@
-"""Configuration of the simulated NAO: physics, servos, ground, sensors (paper section VI).
+"""Configuration of the simulated NAO: physics, servos, contacts, ground, sensors (section VI).
 
-Sources of the defaults:
-
-- physics 1 kHz, ``implicitfast``, servos kp 50 N m/rad, +-5 N m: measured in the project's
-  shared notes on this NAO model (``nao-sim-facts.md``: kp 30 was too soft; 5 N m lies between
-  the leg motors' nominal 1.61-2.47 N m and stall 7.78-11.97 N m torques of the Aldebaran
-  motor table in ``nao_parameters.json``). Each joint's limit is
-  ``min(servo_torque_limit, stall torque of its motor)`` (arms and head: 2.27-2.61 N m stall).
-- Servo damping kv 1.5 N m s/rad (the notes used 0.6): the back-EMF damping of a geared DC motor
-  seen at the joint is ``k_t^2 / R * N^2``; for the legs' maxon RE-max 24 (torque constant of
-  order 10 mN m/A, winding resistance of order 3 ohm) and NAO's reductions 130.85 and 201.3 this
-  is 0.6-1.6 N m s/rad, before the motor board's derivative term. With 0.6 the standing robot
-  has a lightly damped (damping ratio ~0.07) whole-body rocking mode near 1.3 Hz that any
-  sensor feedback excites; 1.5 damps it (measured: walks that fell with 0.6 complete).
-- Sole contact: ``condim`` 4 adds torsional friction (0.02 m), the resistance of a rubber sole
-  patch to spinning; with sliding friction only, a sole rolled onto an edge spun about its
-  vertical by up to 1 rad within a few fast steps.
-- Armature = rotor inertia x gear ratio^2 (gear ratios from the json ``motors`` table). The rotor
-  inertias are ASSUMED (order of the maxon catalogue values for 24 mm and 17 mm ironless motors;
-  no NAO source gives them).
-- Fall test (torso height < 0.20 m or tilt > 0.6 rad): nao-sim-facts.md.
-- Sensors: FSR delay 50 ms = 5 samples (paper, section VI "ZMP Estimation using FSR");
-  ZMP bias a few mm, different per leg (paper Fig. 13: -5..+4 mm in y); noise levels assumed.
+``[robot]`` is the MuJoCo model (physics step, position servos with a stiffness, damping and
+torque limit, rotor armature, sole contact, ground, fall test) and ``[sensors]`` the sensor
+model put on its ideal readings (FSR delay, noise and per-foot bias; encoder and IMU noise).
+Where each default comes from (the NAO's motor table, the paper, measurements on this model,
+and what is assumed) is in docs/simulator.md.
 """
 
 from __future__ import annotations
@@ -102,7 +85,8 @@ class SensorConfig:
     profile: str = param("realistic", choices=("ideal", "realistic"), doc="sensor profile")
     seed: int = param(0, ge=0, doc="random seed of the sensor noise")
     fsr_delay_samples: int = param(
-        5, ge=0, le=100, doc="FSR delay [control ticks] (paper: about 50 ms = 5 samples)"
+        5, ge=0, le=100, doc="delay of the simulated FSRs [control ticks] (paper: about 50 ms = 5 "
+        "samples); what the estimator assumes is estimation.fsr_delay_samples"
     )
     fsr_noise_std: float = param(0.3, ge=0.0, doc="Gaussian noise on each FSR force [N] (assumed)")
     zmp_bias_left: tuple[float, float] = param(
