@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from zmpwalk.sim.mujoco import require_mujoco
-
-mujoco = require_mujoco()
 import numpy as np
 
 from zmpwalk.nao import description as nao
+from zmpwalk.sim.mujoco import require_mujoco
 from zmpwalk.sim.mujoco.config import RobotConfig
+
+mujoco = require_mujoco()
 
 __all__ = [
     "build_mjcf",

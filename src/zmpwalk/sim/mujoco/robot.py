@@ -26,16 +26,13 @@ import sys
 import time
 from collections.abc import Iterable, Mapping
 
-from zmpwalk.sim.mujoco import require_mujoco
-
-mujoco = require_mujoco()
 import numpy as np
 
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
-from zmpwalk.sim.mujoco import mjcf
+from zmpwalk.sim.mujoco import mjcf, require_mujoco
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 from zmpwalk.sim.mujoco.disturbances import Push
 from zmpwalk.sim.mujoco.sensors import (
@@ -45,6 +42,8 @@ from zmpwalk.sim.mujoco.sensors import (
     SensorModel,
     cop_from_wrench,
 )
+
+mujoco = require_mujoco()
 
 __all__ = ["MujocoNao"]
 
