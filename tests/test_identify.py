@@ -13,7 +13,7 @@ from scipy import signal
 from zmpwalk.cli import main
 from zmpwalk.config import ConfigError, config_from_mapping, load_config
 from zmpwalk.identify.config import IdentifyConfig
-from zmpwalk.identify.experiment import Recording, Segment, axis_schedule
+from zmpwalk.identify.experiment import Recording, axis_schedule
 from zmpwalk.identify.fit import fit_frequency_domain, fit_time_domain, step_reading
 from zmpwalk.identify.model import SecondOrderDelay
 
@@ -191,4 +191,5 @@ def test_identified_plant_toml_walks(identified, tmp_path):
     assert code == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert not metrics["fell"]
-    assert metrics["config"]["plant"]["mode_hz"] == load_config(identified / "plant.toml").plant.mode_hz
+    plant = load_config(identified / "plant.toml").plant
+    assert metrics["config"]["plant"]["mode_hz"] == plant.mode_hz

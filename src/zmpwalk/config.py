@@ -41,6 +41,16 @@ class Config:
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
     identify: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
 
+    def __post_init__(self) -> None:
+        """Checks across sections: each physical quantity has one owner, and what depends on
+        it must agree with it."""
+        if abs(self.model.ts - self.robot.control_dt) > 1e-12:
+            raise ConfigError(
+                f"model.ts = {self.model.ts!r} s must equal robot.control_dt = "
+                f"{self.robot.control_dt!r} s: every controller and estimator is designed for "
+                "the period the robot runs at (set both)"
+            )
+
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:
     """Build a :class:`Config` from nested tables; missing keys keep their defaults."""
