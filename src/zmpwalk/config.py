@@ -19,6 +19,7 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
+from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
@@ -40,6 +41,17 @@ class Config:
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
     balance: BalanceConfig = dataclasses.field(default_factory=BalanceConfig)
+    identify: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
+
+    def __post_init__(self) -> None:
+        """Checks across sections: each physical quantity has one owner, and what depends on
+        it must agree with it."""
+        if abs(self.model.ts - self.robot.control_dt) > 1e-12:
+            raise ConfigError(
+                f"model.ts = {self.model.ts!r} s must equal robot.control_dt = "
+                f"{self.robot.control_dt!r} s: every controller and estimator is designed for "
+                "the period the robot runs at (set both)"
+            )
 
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:
