@@ -3,9 +3,9 @@
 Runs every case with the default configuration (realistic sensors: FSR delay 50 ms, noise,
 per-foot ZMP bias) over several sensor-noise seeds, and writes ``benchmarks/walks.json`` plus a
 Markdown table on stdout (quoted in the README and docs/walking.md). Each run's folder is kept
-under ``runs/walks/``. About 6 minutes on 2 cores::
+under ``runs/walks/``. About 25 minutes on 2 cores (``--only`` runs a subset)::
 
-    .venv/bin/python benchmarks/walks.py [--seeds 0 1 2]
+    .venv/bin/python benchmarks/walks.py [--seeds 0 1 2 3 4] [--only rough ablation]
 """
 
 from __future__ import annotations
@@ -23,6 +23,11 @@ _PV14 = {"controller": "preview", "speed": 0.14, "steps": 30}
 CASES = [
     # commanded 0.15: at 0.14 the walk averages 0.1397 m/s (the first step's start-up counts)
     ("preview, straight 30 steps", {"controller": "preview", "speed": 0.15, "steps": 30}, {}),
+    (
+        "lmpc-constrained, straight 0.14 m/s 30 steps",
+        {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30},
+        {},
+    ),
     ("lmpc, straight 30 steps", {"controller": "lmpc", "speed": 0.14, "steps": 30}, {}),
     (
         "lmpc-constrained, straight 30 steps",
@@ -80,8 +85,24 @@ CASES = [
     ("ablation: preview 0.14, no bias state", _PV14, {"bias_state": False}),
     ("ablation: preview 0.14, neither", _PV14, {"delay_filter": False, "bias_state": False}),
     (
-        "ablation: lmpc-constrained 0.14, paper's feedback gain 1",
-        {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, "feedback_gain": 1.0},
+        "ablation: lmpc-constrained 0.14, feedback_gain 0 (open loop on the plan)",
+        {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, "feedback_gain": 0.0},
+        {},
+    ),
+    (
+        "ablation: preview 0.14, feedback_gain 0 (open loop on the plan)",
+        {**_PV14, "feedback_gain": 0.0},
+        {},
+    ),
+    (
+        "ablation: lmpc-constrained 0.14, no balance layer (previous default, gain 0.05)",
+        {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, "feedback_gain": 0.05,
+         "balance.enabled": False},
+        {},
+    ),
+    (
+        "ablation: preview 0.14, no balance layer (previous default, gain 0.05)",
+        {**_PV14, "feedback_gain": 0.05, "balance.enabled": False},
         {},
     ),
 ]
@@ -93,6 +114,7 @@ PAPER_LOOP = {
     "command_from": "controlled",
     "stabilizer_gyro": (0.03, 0.03),
     "stabilizer_tilt": (1.0, 1.0),
+    "balance.enabled": False,  # the paper's loop has no balance layer
 }
 PAPER_LOOP_ESTIMATION = {"observer_q": 0.1}  # as configs/paper-loop.toml
 _LC14 = {"controller": "lmpc-constrained", "speed": 0.14, "steps": 30, **PAPER_LOOP}
@@ -138,15 +160,25 @@ KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m"
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4],
+                    help="sensor seeds of the acceptance walks")
+    ap.add_argument("--other-seeds", type=int, nargs="+", default=[0, 1, 2],
+                    help="seeds of the ablation, paper-loop and rough-ground cases")
+    ap.add_argument("--only", nargs="+", default=None,
+                    help="run only the cases whose name starts with one of these prefixes")
     ap.add_argument("--out", default="benchmarks/walks.json")
     args = ap.parse_args(argv)
     results = []
     out_path = Path(args.out)
-    for name, engine, estimation, *robot in CASES:
-        for seed in args.seeds:
+    cases = [c for c in CASES if args.only is None or c[0].startswith(tuple(args.only))]
+    for name, engine, estimation, *robot in cases:
+        other = name.startswith(("ablation", "paper loop", "rough"))
+        for seed in args.other_seeds if other else args.seeds:
             data = config_to_mapping(Config())
-            data["engine"].update(engine)
+            data["engine"].update({k: v for k, v in engine.items() if "." not in k})
+            data["balance"].update(
+                {k.split(".", 1)[1]: v for k, v in engine.items() if k.startswith("balance.")}
+            )
             data["estimation"].update(estimation)
             data["sensors"]["seed"] = seed
             if robot:
@@ -166,7 +198,7 @@ def main(argv=None) -> int:
         "| max jerk x / y | bias est. x / y [mm] | bias injected x / y [mm] |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for name, *_ in CASES:
+    for name, *_ in cases:
         rows = [r for r in results if r["case"] == name]
 
         def avg(key, axis=None, rows=rows):

@@ -29,7 +29,9 @@ class BalanceConfig:
         doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",
     )  # fmt: skip
     axis_scale: tuple[float, float] = param(
-        (1.0, 1.0), ge=0.0, le=2.0,
+        (1.0, 1.0),
+        ge=0.0,
+        le=2.0,
         doc="scale of the capture-point feedback on the CoP per axis (x, y); the step "
         "adjustment always sees both",
     )

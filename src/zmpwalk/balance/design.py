@@ -83,8 +83,8 @@ def dcm_gain(omega: float, lag: float, damping: float) -> float:
         return 1.0 + 1.0 / damping
     if lag * omega >= 1.0:
         raise ValueError(
-            f"a ZMP lag of {lag} s is too long for omega = {omega:.3g} rad/s (needs lag < 1/omega): "
-            "no proportional capture-point feedback stabilises it"
+            f"a ZMP lag of {lag} s is too long for omega = {omega:.3g} rad/s (needs lag < "
+            "1/omega): no proportional capture-point feedback stabilises it"
         )
     omega_n = (1.0 / lag - omega) / (2.0 * damping)
     return 1.0 + lag * omega_n**2 / omega
@@ -125,7 +125,10 @@ def clip_to_sole(p: np.ndarray, sole: np.ndarray, half_length: float, half_width
 
 
 def leg_torques(
-    side: str, q_leg: np.ndarray, point_in_torso: np.ndarray, force_in_torso: np.ndarray,
+    side: str,
+    q_leg: np.ndarray,
+    point_in_torso: np.ndarray,
+    force_in_torso: np.ndarray,
     eps: float = 1e-6,
 ) -> np.ndarray:
     """Joint torques ``J_r^T f`` (B4) [N m] of a leg (6 angles, ``LEG_JOINTS`` order).

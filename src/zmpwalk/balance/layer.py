@@ -105,7 +105,9 @@ class BalanceLayer:
         if len(contact) == 1:
             side = contact[0]
             return {side: (1.0, design.clip_to_sole(p, soles[side], *self.half))}
-        w, cop_l, cop_r = design.double_support_split(p, soles["left"][:2, 3], soles["right"][:2, 3])
+        w, cop_l, cop_r = design.double_support_split(
+            p, soles["left"][:2, 3], soles["right"][:2, 3]
+        )
         if loads is not None and loads[0] + loads[1] > 1.0:
             w = float(loads[0] / (loads[0] + loads[1]))
         return {

@@ -191,7 +191,8 @@ class WalkEngine:
             z_next = self.estimator.zmp
             ref_next = np.array([window.zmp_x[1], window.zmp_y[1]])
             bound = self.cfg.gait.step_correction_max
-            shift += np.clip(self.cfg.gait.step_correction_gain * (z_next - ref_next), -bound, bound)
+            kp = self.cfg.gait.step_correction_gain
+            shift += np.clip(kp * (z_next - ref_next), -bound, bound)
         elif self.balance is None:
             return
         if self.balance is not None:

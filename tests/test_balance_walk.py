@@ -1,0 +1,71 @@
+"""The balance layer on the simulated NAO, checked by outcome on short walks (slow)."""
+
+import numpy as np
+import pytest
+
+from zmpwalk.config import Config, config_from_mapping, config_to_mapping
+from zmpwalk.engine.run import run_walk
+from zmpwalk.nao import description as nao
+from zmpwalk.sim.mujoco.disturbances import Push
+
+pytestmark = pytest.mark.slow
+
+
+def _cfg(engine=None, balance=None) -> Config:
+    data = config_to_mapping(Config())  # realistic sensors, the balance layer on
+    data["engine"].update({"controller": "lmpc-constrained", "speed": 0.14, "steps": 8})
+    data["engine"].update(engine or {})
+    data["balance"].update(balance or {})
+    return config_from_mapping(data)
+
+
+def test_servo_deflection_model_matches_the_simulated_robot():
+    """(B4-B5): the joints of a standing robot deflect by J^T f / kp under their real load."""
+    from zmpwalk.balance.design import leg_torques
+    from zmpwalk.engine.walk import standing_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.nao.whole_body import inverse_pose, pose_matrix
+    from zmpwalk.sim.mujoco.config import SensorConfig
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    cfg = Config()
+    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+    q = q0.copy()
+    for side in ("left", "right"):  # lean so that the CoPs leave the ankles
+        q[nao.LEG_INDEX[side][4]] += 0.03
+        q[nao.LEG_INDEX[side][5]] += 0.02
+    with MujocoNao(cfg.robot, SensorConfig(profile="ideal"), posture=q0) as robot:
+        for _ in range(300):
+            robot.command(q)
+            robot.step()
+        tr = robot.truth()
+    inv = inverse_pose(pose_matrix(tr.torso_rot, tr.torso_pos))
+    for side, f, cop, rot, pos in (
+        ("left", tr.force_left, tr.cop_left, tr.foot_rot_left, tr.foot_pos_left),
+        ("right", tr.force_right, tr.cop_right, tr.foot_rot_right, tr.foot_pos_right),
+    ):
+        idx = nao.LEG_INDEX[side]
+        point = pos + rot @ np.array([cop[0], cop[1], 0.0])
+        tau = leg_torques(side, tr.q[idx], inv[:3, :3] @ point + inv[:3, 3], inv[:3, :3] @ f)
+        predicted = tau / cfg.robot.servo_kp
+        measured = tr.q[idx] - q[idx]
+        # hip roll, ankle pitch and roll carry the moment: within 1.5 mrad; the knee within 5
+        assert np.abs(predicted - measured)[[1, 4, 5]].max() < 1.5e-3
+        assert abs(predicted[3] - measured[3]) < 5e-3
+
+
+def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
+    on = run_walk(_cfg(), tmp_path / "on", progress=False)
+    off = run_walk(_cfg(balance={"enabled": False}, engine={"feedback_gain": 0.05}),
+                   tmp_path / "off", progress=False)  # fmt: skip
+    assert not on["fell"] and on["steps_completed"] == 8
+    assert on["zmp_rmse_m"]["x"] < 0.02 and on["zmp_rmse_m"]["y"] < 0.02
+    # the previous default (no balance layer) tracks worse on both axes
+    assert off["zmp_rmse_m"]["y"] > 1.1 * on["zmp_rmse_m"]["y"]
+    assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
+
+
+def test_sideways_push_survived_with_step_adjustment(tmp_path):
+    push = Push(start=2.2, duration=0.1, force=(0.0, 22.0, 0.0))  # 2.2 N s to the left
+    m = run_walk(_cfg(engine={"steps": 10}), tmp_path, pushes=[push], progress=False)
+    assert not m["fell"] and m["steps_completed"] == 10
