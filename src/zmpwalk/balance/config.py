@@ -64,9 +64,9 @@ class BalanceConfig:
         True, doc="move the swinging foot onto the capture point when the ankles cannot hold it"
     )
     step_trigger: float = param(
-        0.04, ge=0.0, le=0.2,
+        0.08, ge=0.0, le=0.3,
         doc="stepping starts when the capture point asks for a CoP this far outside the "
-        "support sole [m] (sideways and turning walks reach ~30 mm on their own)",
+        "support sole [m] (walks reach ~30 mm on flat ground, more on rough ground, on their own)",
     )  # fmt: skip
     step_max: float = param(
         0.06, ge=0.0, le=0.2, doc="largest step adjustment per axis [m] (NAO limits still apply)"

@@ -1,9 +1,13 @@
 """Configuration of the walk engine (the 100 Hz loop): which controller, the command, the stages.
 
-``feedback_gain``: the controllers act on ``x_cmd + gain (x_est - x_cmd)``, the commanded model
-state corrected by a fraction of the estimated deviation of the real CoM (a two-degree-of-freedom
-form of the paper's Fig. 10: for the linear controllers ``u(x_cmd + g d) = u(x_cmd) - g K d``);
-``1`` feeds back the estimate itself, as the paper does. ``command_from`` chooses how the next
+``feedback_gain``: the share of the estimated deviation ``d = x_est - x_cmd`` of the real CoM
+that is fed back (``1`` = the estimate drives everything, ``0`` = open loop on the plan). With the
+balance layer on (``[balance] enabled``, the default) ``gain * d`` drives the balance layer
+(:mod:`zmpwalk.balance`) and the predictive controller plans on
+``x_cmd + gain * balance.plan_feedback * d``; with it off the controllers act on
+``x_cmd + gain * d`` (a two-degree-of-freedom form of the paper's Fig. 10: for the linear
+controllers ``u(x_cmd + g d) = u(x_cmd) - g K d``; ``1`` with ``command_from = "controlled"`` is
+the paper's loop). ``command_from`` chooses how the next
 commanded CoM state is formed: ``"model"`` integrates the jerk into a model state of its own
 (``x_cmd <- A x_cmd + b u``), ``"controlled"`` propagates the state the controller acted on
 (``x_cmd <- A x_ctrl + b u``; with gain 1 the paper's ``A x_est + b u``). ``stabilizer_*``: the IMU
@@ -33,7 +37,8 @@ class EngineConfig:
         1.0,
         ge=0.0,
         le=1.0,
-        doc="state the controllers act on: x_cmd + gain (x_est - x_cmd); 1 = the estimate (paper)",
+        doc="share of the estimated deviation x_est - x_cmd fed back (to the balance layer, or "
+        "without it to the controllers); 1 = the estimate drives everything, 0 = open loop",
     )
     command_from: str = param(
         "model",
