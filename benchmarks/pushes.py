@@ -9,7 +9,7 @@ table of the largest impulse survived (``<x`` = fell at every impulse tried, the
 ``x``). About 1 minute per controller and direction on 2 cores::
 
     .venv/bin/python benchmarks/pushes.py [--controllers preview lmpc-constrained]
-        [--feedback-gain 0] [--directions forward left]
+        [--feedback-gain 0] [--no-balance] [--directions forward left]
 """
 
 from __future__ import annotations
@@ -57,6 +57,11 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", nargs="+", default=["lmpc-constrained", "preview"])
     ap.add_argument("--directions", nargs="+", default=list(DIRECTIONS), choices=list(DIRECTIONS))
     ap.add_argument("--feedback-gain", type=float, default=None, help="engine.feedback_gain")
+    ap.add_argument(
+        "--no-balance",
+        action="store_true",
+        help="the previous default for comparison: no balance layer, feedback_gain 0.05",
+    )
     ap.add_argument("--step", type=float, default=0.5, help="impulse increment [N s]")
     ap.add_argument("--out", default="benchmarks/pushes.json")
     args = ap.parse_args(argv)
@@ -64,6 +69,9 @@ def main(argv=None) -> int:
     for controller in args.controllers:
         data = config_to_mapping(Config())
         data["engine"].update(controller=controller, speed=0.14, steps=10)
+        if args.no_balance:
+            data["balance"]["enabled"] = False
+            data["engine"]["feedback_gain"] = 0.05
         if args.feedback_gain is not None:
             data["engine"]["feedback_gain"] = args.feedback_gain
         cfg = config_from_mapping(data)
@@ -82,7 +90,8 @@ def main(argv=None) -> int:
                        "push_start_s": t, "tried": {str(k): v for k, v in tried.items()},
                        "largest_survived_Ns": best, "target_Ns": TARGET[direction],
                        "target_survived": tried[TARGET[direction]],
-                       "feedback_gain": cfg.engine.feedback_gain}  # fmt: skip
+                       "feedback_gain": cfg.engine.feedback_gain,
+                       "balance": cfg.balance.enabled}  # fmt: skip
                 results.append(row)
                 Path(args.out).write_text(json.dumps(results, indent=1) + "\n")
                 print(f"{controller} {direction} {phase}: {tried}", file=sys.stderr)
