@@ -124,31 +124,56 @@ def clip_to_sole(p: np.ndarray, sole: np.ndarray, half_length: float, half_width
     return sole[:2, 3] + rot @ local
 
 
+def _ry(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
 def leg_torques(
-    side: str,
-    q_leg: np.ndarray,
-    point_in_torso: np.ndarray,
-    force_in_torso: np.ndarray,
-    eps: float = 1e-6,
+    side: str, q_leg: np.ndarray, point_in_torso: np.ndarray, force_in_torso: np.ndarray
 ) -> np.ndarray:
     """Joint torques ``J_r^T f`` (B4) [N m] of a leg (6 angles, ``LEG_JOINTS`` order).
 
     ``point_in_torso`` (3,): where the ground force ``force_in_torso`` (3,) [N] acts, both in the
-    torso frame. The Jacobian of that point (fixed in the foot) is taken by central differences
-    of the leg's forward kinematics; a positive torque is the direction the force turns the joint.
+    torso frame. Joint ``j`` (axis ``a_j`` through ``p_j``) gets ``a_j . ((r - p_j) x f)``, the
+    moment of the force about its axis (positive: the direction the force turns the joint). The
+    axes and joint positions come from one forward kinematics call (the ankle frame) and the
+    chain's geometry walked back to the hip; the hip yaw-pitch, whose axis is not in that chain,
+    by a central difference of the leg's kinematics.
     """
-    q_leg = np.asarray(q_leg, dtype=float)
-    t0 = kinematics.leg_fk(side, q_leg)
-    rot0, pos0 = t0[:3, :3], t0[:3, 3]
-    local = rot0.T @ (np.asarray(point_in_torso, dtype=float) - pos0)
+    q = np.asarray(q_leg, dtype=float)
+    r = np.asarray(point_in_torso, dtype=float)
+    f = np.asarray(force_in_torso, dtype=float)
+    t_ankle = kinematics.leg_fk(side, q, kinematics.ANKLE)
+    r_foot, ankle = t_ankle[:3, :3], t_ankle[:3, 3]
+    r_shank = r_foot @ _rx(-q[5]) @ _ry(-q[4])  # thigh frame rotated by the knee
+    knee = ankle + kinematics.TIBIA_LENGTH * r_shank[:, 2]
+    r_thigh = r_shank @ _ry(-q[3])
+    hip = knee + kinematics.THIGH_LENGTH * r_thigh[:, 2]
+    pitch_axis = r_thigh[:, 1]
+    axes = np.array(
+        [(r_thigh @ _ry(-q[2]))[:, 0], pitch_axis, pitch_axis, pitch_axis, r_foot[:, 0]]
+    )  # hip roll, hip pitch, knee, ankle pitch, ankle roll
+    d = r - np.array([hip, hip, knee, ankle, ankle])
+    moment = np.column_stack(
+        (d[:, 1] * f[2] - d[:, 2] * f[1], d[:, 2] * f[0] - d[:, 0] * f[2],
+         d[:, 0] * f[1] - d[:, 1] * f[0])
+    )  # (r - p_j) x f, each row  # fmt: skip
     out = np.zeros(6)
-    for j in range(6):
-        dq = np.zeros(6)
-        dq[j] = eps
-        tp = kinematics.leg_fk(side, q_leg + dq)
-        tm = kinematics.leg_fk(side, q_leg - dq)
-        vel = (tp[:3, :3] @ local + tp[:3, 3] - tm[:3, :3] @ local - tm[:3, 3]) / (2.0 * eps)
-        out[j] = float(vel @ force_in_torso)
+    out[1:] = np.einsum("ij,ij->i", axes, moment)
+    eps = 1e-6  # hip yaw-pitch: the work of f over a small rotation of the whole leg
+    local = r_foot.T @ (r - ankle)
+    dq = np.zeros(6)
+    dq[0] = eps
+    tp = kinematics.leg_fk(side, q + dq, kinematics.ANKLE)
+    tm = kinematics.leg_fk(side, q - dq, kinematics.ANKLE)
+    vel = (tp[:3, :3] @ local + tp[:3, 3] - tm[:3, :3] @ local - tm[:3, 3]) / (2.0 * eps)
+    out[0] = float(vel @ f)
     return out
 
 
