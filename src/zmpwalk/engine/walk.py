@@ -15,8 +15,11 @@ Each tick ``k``:
 6. apply the adaptive step correction (eq. 36) to the swinging foot, take both feet's poses
    for the next tick from the gait (swing trajectory of section V);
 7. solve the whole-body IK (torso placement + analytical leg IK) with the actuation-error
-   correction (section VI), add the balance stabilizer's IMU feedback to the support ankle
-   (:mod:`zmpwalk.nao.stabilizer`, off by default) and command the joints; step the robot.
+   correction (section VI); the balance layer (:mod:`zmpwalk.balance`, on by default) turns the
+   posture into joint targets realising the planned ZMP plus its capture-point feedback on the
+   estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
+   add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`,
+   off by default) and command the joints; step the robot.
 
 The engine only wires the packages together; the maths lives in ``model``, ``control``,
 ``estimation``, ``gait`` and ``robot``.
