@@ -58,11 +58,15 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     on = run_walk(_cfg(), tmp_path / "on", progress=False)
     off = run_walk(_cfg(balance={"enabled": False}, engine={"feedback_gain": 0.05}),
                    tmp_path / "off", progress=False)  # fmt: skip
+    blind = run_walk(_cfg(engine={"feedback_gain": 0.0}), tmp_path / "blind", progress=False)
     assert not on["fell"] and on["steps_completed"] == 8
     assert on["zmp_rmse_m"]["x"] < 0.02 and on["zmp_rmse_m"]["y"] < 0.02
     # the previous default (no balance layer) tracks worse on both axes
     assert off["zmp_rmse_m"]["y"] > 1.1 * on["zmp_rmse_m"]["y"]
     assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
+    # no estimate fed back (feedback_gain 0): the lateral tracking is >= 30 % worse
+    assert not blind["fell"]
+    assert blind["zmp_rmse_m"]["y"] > 1.3 * on["zmp_rmse_m"]["y"]
 
 
 def test_sideways_push_survived_with_step_adjustment(tmp_path):

@@ -103,13 +103,17 @@ def test_standing_bias_estimate_converges_to_the_injected_bias(tmp_path):
 def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
     tmp_path, controller
 ):
-    """The issue's ablation on the robot: the same 10-step walk (same sensor seed) with the
-    FSR-delay filter and the bias state switched off tracks the reference worse (measured:
-    y RMSE +22-24 %, x +9-10 %)."""
+    """The paper's ablation on the robot, in the loop where the controllers act on the estimate
+    (the balance layer off, 5 % of the estimated deviation: the previous default): the same
+    10-step walk (same sensor seed) with the FSR-delay filter and the bias state switched off
+    tracks the reference worse (measured: y RMSE +22-24 %, x +9-10 %). With the balance layer
+    they no longer change the tracking (docs/walking.md); tests/test_balance_walk.py checks that
+    the estimate matters there."""
     rmse = {}
     for name, est in (("full", {}), ("off", {"delay_filter": False, "bias_state": False})):
         data = config_to_mapping(Config())
-        data["engine"].update(controller=controller, speed=0.14, steps=10)
+        data["engine"].update(controller=controller, speed=0.14, steps=10, feedback_gain=0.05)
+        data["balance"]["enabled"] = False
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
         assert not m["fell"]
