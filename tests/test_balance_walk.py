@@ -69,7 +69,15 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     assert blind["zmp_rmse_m"]["y"] > 1.3 * on["zmp_rmse_m"]["y"]
 
 
-def test_sideways_push_survived_with_step_adjustment(tmp_path):
-    push = Push(start=2.2, duration=0.1, force=(0.0, 22.0, 0.0))  # 2.2 N s to the left
-    m = run_walk(_cfg(engine={"steps": 10}), tmp_path, pushes=[push], progress=False)
+def test_sideways_push_survived_with_the_balance_layer(tmp_path):
+    """1.7 N s to the left at the start of step 5's single support (as benchmarks/pushes.py):
+    the balance layer survives it, the previous default (no layer) falls."""
+    cfg = _cfg(engine={"steps": 10})
+    step = cfg.gait.initial_stand_s + cfg.gait.initial_shift_s + 4 * cfg.gait.step_period_s
+    assert step + 0.02 == pytest.approx(2.36)  # the benchmark's push time
+    push = Push(start=2.36, duration=0.1, force=(0.0, 17.0, 0.0))
+    m = run_walk(cfg, tmp_path / "on", pushes=[push], progress=False)
     assert not m["fell"] and m["steps_completed"] == 10
+    old = _cfg(engine={"steps": 10, "feedback_gain": 0.05}, balance={"enabled": False})
+    m_old = run_walk(old, tmp_path / "off", pushes=[push], progress=False)
+    assert m_old["fell"]
