@@ -89,3 +89,16 @@ class EngineConfig:
     torso_pitch: float = param(0.0, ge=-0.3, le=0.3, doc="constant torso lean [rad]")
     ik_iterations: int = param(1, ge=1, le=10, doc="torso-placement iterations per tick")
     fall_stop: bool = param(True, doc="end the run at the first tick the robot is fallen")
+    anchor_on_odometry: bool = param(
+        True,
+        doc="re-anchor the plan on the support foot measured by legged odometry at each change "
+        "of support, and map the CoM / ZMP through it (false: the open-loop plan of before)",
+    )
+    odometry_heading: str = param(
+        "imu", choices=("imu", "encoders"),
+        doc="legged odometry's heading: the IMU's orientation, or chained through the encoders",
+    )  # fmt: skip
+    max_duration_s: float = param(
+        120.0, gt=0.0, le=3600.0,
+        doc="longest walk driven by --commands, --target or --viewer [s]; it then stops standing",
+    )  # fmt: skip

@@ -42,6 +42,24 @@ before the fall time, all rows if the robot did not fall):
 - ``controller_step_us`` / ``engine_tick_us`` {median, p99}: wall time of the controller step and
   of the whole engine tick (without the physics) [microseconds], over all rows.
 - ``realtime_factor``: simulated time / wall time of the run loop (physics, engine, logging).
+
+Where the walk went (:func:`pose_metrics`; poses are ``[x, y, yaw]`` [m, m, rad] of the TORSO in
+the *start frame*: origin at the midpoint of the true feet at the first row, x along their mean
+yaw; in the simulator, as the robot starts, the world frame):
+
+- ``final_pose_true``: the simulator's torso pose at the last row (``torso_x/y/yaw`` of the log);
+- ``final_pose_commanded``: where the commands ask the torso to be at the end: with a target
+  (``--target``), the target; otherwise the final stance of the *nominal* plan (the footstep plan
+  of the commands actually applied, after clipping, integrated step by step from the start
+  stance by the stepping rule: :mod:`zmpwalk.gait.anchoring`) composed with the torso's offset
+  in the start stance; it is the walk's full command even if the walk fell before its end;
+- ``final_pose_odometry``: the engine's own estimate at the last row (``odom_x/y/yaw``, legged
+  odometry in the plan's frame, which starts on the planned start stance);
+- ``pose_error_m``: planar distance between ``final_pose_true`` and ``final_pose_commanded``;
+  ``odometry_error_m``: between ``final_pose_true`` and ``final_pose_odometry``;
+  ``yaw_error_rad``: ``final_pose_true`` yaw minus ``final_pose_commanded`` yaw (wrapped to
+  [-pi, pi)); ``odometry_yaw_error_rad``: true minus odometry yaw; ``walked_m``: planar length of
+  the true torso path (the distance the odometry errors are relative to).
 """
 
 from __future__ import annotations
@@ -70,6 +88,9 @@ __all__ = [
     "tail_mean",
     "percentiles",
     "summarize_walk",
+    "pose_metrics",
+    "se2_rates",
+    "segment_speed_errors",
 ]
 
 SOLE_LENGTH = 0.157  # [m] NAO sole (nao_parameters.json), default of GaitConfig.sole_length
@@ -406,3 +427,95 @@ def summarize_walk(
         "wall_time_s": float(wall_time_s),
         "realtime_factor": float(sim_time / wall_time_s) if wall_time_s > 0 and n else None,
     }
+
+
+# --------------------------------------------------------------------------- where the walk went
+def _wrap(angle: float) -> float:
+    return math.remainder(float(angle), 2 * math.pi)
+
+
+def _relative(a, b) -> list[float]:
+    c, s = math.cos(a[2]), math.sin(a[2])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return [c * dx + s * dy, -s * dx + c * dy, _wrap(b[2] - a[2])]
+
+
+def pose_metrics(true_poses, commanded, odometry, start_frame=(0.0, 0.0, 0.0)) -> dict:
+    """The pose keys of the module docstring.
+
+    Args:
+        true_poses: (n, 3) true torso poses (world x, y, yaw) of the rows (the last one is the
+            final pose; the path gives ``walked_m``).
+        commanded: (3,) the commanded final torso pose, start frame.
+        odometry: (3,) the odometry's final torso pose, start frame.
+        start_frame: (3,) pose of the start frame in the world (true_poses' frame).
+    """
+    poses = np.asarray(true_poses, dtype=float)
+    poses = poses[np.all(np.isfinite(poses), axis=1)]
+    if len(poses) == 0:
+        return {k: None for k in ("final_pose_true", "final_pose_commanded", "final_pose_odometry",
+                                  "pose_error_m", "odometry_error_m", "yaw_error_rad",
+                                  "odometry_yaw_error_rad", "walked_m")}  # fmt: skip
+    final = _relative(start_frame, poses[-1])
+    cmd = [float(v) for v in commanded]
+    odo = [float(v) for v in odometry]
+    walked = float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)))
+    return {
+        "final_pose_true": final,
+        "final_pose_commanded": cmd,
+        "final_pose_odometry": odo,
+        "pose_error_m": float(math.hypot(final[0] - cmd[0], final[1] - cmd[1])),
+        "odometry_error_m": float(math.hypot(final[0] - odo[0], final[1] - odo[1])),
+        "yaw_error_rad": _wrap(final[2] - cmd[2]),
+        "odometry_yaw_error_rad": _wrap(final[2] - odo[2]),
+        "walked_m": walked,
+    }
+
+
+def se2_rates(a, b, dt: float) -> tuple[float, float, float]:
+    """The constant body velocity (vx, vy, wz) that moves the planar pose ``a`` onto ``b`` in
+    ``dt`` seconds (the SE(2) logarithm of ``a^-1 b`` over ``dt``)."""
+    dx, dy, dth = _relative(a, b)
+    if abs(dth) < 1e-6:
+        return dx / dt, dy / dt, dth / dt
+    # a^-1 b = exp((vx, vy, wz) dt): p = V(theta) v dt, V = [[s, -(1 - c)], [1 - c, s]] / theta
+    sa, ca = math.sin(dth), math.cos(dth)
+    det = sa * sa + (1.0 - ca) ** 2
+    vx = dth * (sa * dx + (1.0 - ca) * dy) / det
+    vy = dth * (-(1.0 - ca) * dx + sa * dy) / det
+    return vx / dt, vy / dt, dth / dt
+
+
+def segment_speed_errors(t, torso, segments, skip_s: float = 0.0) -> list[dict]:
+    """Per command segment: achieved vs commanded body velocity of the true torso.
+
+    Args:
+        t: (n,) row times [s]; torso: (n, 3) true torso poses (world).
+        segments: ``(t_begin, t_end, (vx, vy, wz))`` of each command as applied (after
+            clipping).
+        skip_s: time left out at the start of each segment (the steps still under the previous
+            command and the change-over).
+
+    Returns one dict per segment long enough to measure: ``commanded``, ``achieved`` (vx, vy,
+    wz), ``speed_error_mps`` (planar norm of the velocity difference) and
+    ``turn_error_radps``.
+    """
+    t = np.asarray(t, dtype=float)
+    torso = np.asarray(torso, dtype=float)
+    out = []
+    for t0, t1, cmd in segments:
+        a, b = t0 + skip_s, t1
+        if b - a < 0.5 or a < t[0] or b > t[-1] + 1e-9:
+            continue
+        ia, ib = int(np.argmin(np.abs(t - a))), int(np.argmin(np.abs(t - b)))
+        if not (np.all(np.isfinite(torso[ia])) and np.all(np.isfinite(torso[ib]))):
+            continue
+        ach = se2_rates(torso[ia], torso[ib], t[ib] - t[ia])
+        out.append({
+            "t": [float(t[ia]), float(t[ib])],
+            "commanded": [float(c) for c in cmd],
+            "achieved": [float(v) for v in ach],
+            "speed_error_mps": float(math.hypot(ach[0] - cmd[0], ach[1] - cmd[1])),
+            "turn_error_radps": float(abs(ach[2] - cmd[2])),
+        })  # fmt: skip
+    return out

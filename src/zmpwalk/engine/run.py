@@ -34,9 +34,12 @@ import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
 from zmpwalk.engine import metrics as walk_metrics
+from zmpwalk.engine.commands import KEY_HELP, STOP, CommandSource, ScheduleSource, Velocity
 from zmpwalk.engine.progress import Progress
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.engine.walk import LOG_COLUMNS
+from zmpwalk.gait.envelope import gait_for_commands
+from zmpwalk.gait.footsteps import clip_command
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -45,6 +48,7 @@ RUN_LOG_COLUMNS = (
     *LOG_COLUMNS,
     "t_truth", "force_left_z", "force_right_z", "zmp_outside", "zmp_outside_m",
     "zmp_ref_feet_x", "zmp_ref_feet_y", "bias_true_x", "bias_true_y",
+    "torso_x", "torso_y", "torso_yaw",
 )  # fmt: skip
 
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
@@ -128,6 +132,9 @@ def run_walk(
     video: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    commands: CommandSource | None = None,
+    target: tuple[float, float, float] | None = None,
+    viewer: bool = False,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
@@ -139,6 +146,12 @@ def run_walk(
         video: also write ``walk.mp4``.
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
+        commands: a command source polled every tick (:mod:`zmpwalk.engine.commands`; a
+            schedule, the viewer's keyboard); the walk then lasts until it stands (a schedule
+            ending on 0,0,0, a stop key) or ``engine.max_duration_s``.
+        target: walk to this torso pose (x, y, theta) of the start frame and stop there.
+        viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
+            walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
 
     Returns:
         The metrics (as written to ``metrics.json``).
@@ -162,22 +175,37 @@ def run_walk(
     from zmpwalk.nao.posture import crouch_posture
     from zmpwalk.sim.mujoco.robot import MujocoNao
 
+    cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
+    for message in warnings:
+        print(f"warning: {message}", file=stream)
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
     try:
+        if viewer and robot.open_viewer(key_callback=getattr(commands, "key", None)):
+            print(KEY_HELP, file=stream)
         engine = WalkEngine(cfg, robot, q0)
+        if target is not None:
+            engine.set_target(*target)
     except BaseException:
         robot.close()
         raise
     plan = engine.plan
     for message in engine.clip_messages:
         print(f"warning: {message}", file=stream)
+    engine.messages.clear()
+    max_ticks = round(cfg.engine.max_duration_s / cfg.model.ts)
     out.mkdir(parents=True, exist_ok=True)
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
-    heading = _heading(robot.truth())
+    truth0 = robot.truth()
+    heading = _heading(truth0)
+    start_frame = (
+        0.5 * (truth0.foot_pos_left[0] + truth0.foot_pos_right[0]),
+        0.5 * (truth0.foot_pos_left[1] + truth0.foot_pos_right[1]),
+        heading,
+    )
     fall_stop = cfg.engine.fall_stop
     bar = Progress(
-        plan.n_samples, label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
+        min(plan.n_samples, max_ticks + 400), label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
     )
     rows: list[dict] = []
     error: BaseException | None = None
@@ -186,6 +214,8 @@ def run_walk(
         writer = _video_writer(out / FILES["video"]) if video else nullcontext()
         with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
             while not engine.finished:
+                if commands is not None or engine.k >= max_ticks:
+                    _steer(engine, commands, engine.k >= max_ticks, stream)
                 row = engine.tick()
                 truth = robot.truth()
                 outside, distance = support.check(truth)
@@ -204,6 +234,8 @@ def run_walk(
                     zmp_outside=outside, zmp_outside_m=distance,
                     bias_true_x=float(truth.fsr_zmp_bias[0]),
                     bias_true_y=float(truth.fsr_zmp_bias[1]),
+                    torso_x=float(truth.torso_pos[0]), torso_y=float(truth.torso_pos[1]),
+                    torso_yaw=_yaw(truth.torso_rot),
                 )  # fmt: skip
                 row.update(_reference_on_true_feet(row))
                 log.append(row)
@@ -233,6 +265,7 @@ def run_walk(
         wall_time_s=wall,
         heading=heading,
     )
+    result.update(_poses(engine, columns, start_frame))
     result.update(_context(cfg, engine, pushes, rows, out, video))
     if error is not None:
         result["error"] = f"{type(error).__name__}: {error}"
@@ -257,6 +290,65 @@ def run_walk(
         )
         raise error
     return to_json(result)
+
+
+def steered_config(
+    cfg: Config, commands: CommandSource | None, target, viewer: bool
+) -> tuple[Config, CommandSource | None, list[str]]:
+    """The configuration a steered walk runs with, its command source, and the warnings.
+
+    With a command source, a target or the viewer the walk's length comes from them
+    (``engine.max_duration_s`` at most) and the engine starts from a zero command; the gait is
+    the default one if every known command fits its timing, else the fast one
+    (:func:`zmpwalk.gait.envelope.gait_for_commands`; a keyboard can ask anything). Schedule
+    values beyond the envelope give a clip warning here, before the walk.
+    """
+    from zmpwalk.engine.commands import KeyboardSource
+
+    if target is not None:
+        values = tuple(float(v) for v in target)
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise ValueError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
+    if viewer and commands is None:
+        commands = KeyboardSource()
+    if commands is None and target is None:
+        return cfg, None, []
+    known = commands.commands if isinstance(commands, ScheduleSource) else []
+    live = commands is not None and not isinstance(commands, ScheduleSource)
+    gait = gait_for_commands(cfg.gait, [tuple(c) for c in known], live=live)
+    warnings = []
+    for t, v in getattr(commands, "rows", []):
+        clip = clip_command(*v, gait)
+        if clip.clipped:
+            warnings.append(f"--commands t = {t:g} s: {clip.message()}")
+    steps = max(2, math.ceil(cfg.engine.max_duration_s / gait.step_period_s))
+    engine = dataclasses.replace(cfg.engine, speed=0.0, lateral=0.0, turn=0.0, steps=steps)
+    return dataclasses.replace(cfg, gait=gait, engine=engine), commands, warnings
+
+
+def _steer(engine, commands, out_of_time: bool, stream) -> None:
+    """One poll of the command source (and the stop at the maximum duration)."""
+    if out_of_time:
+        if not engine.planner.stopped:
+            print("the walk reached engine.max_duration_s: stopping", file=stream)
+            engine.stop()
+        return
+    cmd = commands.poll(engine.k * engine.model.ts)
+    if cmd is STOP:
+        engine.stop()
+    elif isinstance(cmd, Velocity):
+        engine.set_command(cmd.vx, cmd.vy, cmd.wz)
+        for message in engine.messages:
+            print(f"warning: t = {engine.k * engine.model.ts:.2f} s: {message}", file=stream)
+        engine.messages.clear()
+
+
+def _poses(engine, columns: dict, start_frame) -> dict:
+    torso = np.column_stack([columns["torso_x"], columns["torso_y"], columns["torso_yaw"]])
+    odometry = (columns["odom_x"][-1], columns["odom_y"][-1], columns["odom_yaw"][-1])
+    if len(torso) == 0:
+        odometry = (math.nan, math.nan, math.nan)
+    return walk_metrics.pose_metrics(torso, engine.commanded_pose(), odometry, start_frame)
 
 
 def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_bias) -> None:

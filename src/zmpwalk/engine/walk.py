@@ -32,12 +32,22 @@ import numpy as np
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.estimation.observer import EstimatorChain
+from zmpwalk.gait.anchoring import SteeredPlanner
+from zmpwalk.gait.footsteps import Footstep
 from zmpwalk.gait.plan import FootstepPlanner
+from zmpwalk.gait.target import steps_to_target
 from zmpwalk.model.cart_table import CartTable
 from zmpwalk.nao import kinematics
 from zmpwalk.nao.actuation import ActuationCorrection
 from zmpwalk.nao.interface import Robot
-from zmpwalk.nao.odometry import encoder_com_level, level_to_world_offset
+from zmpwalk.nao.odometry import (
+    LeggedOdometry,
+    compose_pose,
+    encoder_com_level,
+    invert_pose,
+    level_to_world_offset,
+    relative_pose,
+)
 from zmpwalk.nao.stabilizer import BalanceStabilizer
 from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
@@ -51,6 +61,7 @@ LOG_COLUMNS = (
     "bias_est_x", "bias_est_y", "foot_left_x", "foot_left_y", "foot_right_x", "foot_right_y",
     "load_left", "load_right", "torso_z", "torso_tilt", "controller_us", "tick_us", "qp_active",
     "qp_status", "ik_clipped", "plan_left_x", "plan_left_y", "plan_right_x", "plan_right_y",
+    "odom_x", "odom_y", "odom_yaw", "cmd_vx", "cmd_vy", "cmd_wz",
 )  # fmt: skip
 
 
@@ -104,7 +115,7 @@ class WalkEngine:
         eng = cfg.engine
         self.model = CartTable.from_config(cfg.model)
         self.controller = build_controller(eng.controller, self.model, cfg)
-        self.planner = FootstepPlanner(
+        self.planner = SteeredPlanner(
             cfg.gait, eng.steps, (eng.speed, eng.lateral, eng.turn), ts=cfg.model.ts
         )
         self.clip_messages = [c.message() for c in self.planner.plan.command_clips if c.clipped]
@@ -122,6 +133,16 @@ class WalkEngine:
         self.k = 0
         frame = robot.read()
         fs = self.plan.foot_state(0)
+        first = self.plan.steps[0].support
+        self.odometry = LeggedOdometry(
+            first.side, (first.x, first.y, first.theta), heading=eng.odometry_heading
+        )
+        self._anchor = eng.anchor_on_odometry
+        left, right = self.planner.start
+        centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y), 0.5 * (left.theta + right.theta))
+        self.torso_in_stance = relative_pose(centre, self.odometry.torso(frame))
+        self.target: tuple[float, float, float] | None = None
+        self.messages: list[str] = []  # clip warnings of commands given while walking
         off = level_to_world_offset(frame, self._planned(fs), ("left", "right"))
         com0 = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
         self.x_cmd = np.zeros((2, 3))
@@ -148,11 +169,15 @@ class WalkEngine:
 
     def _measured_torso(self, frame, support) -> np.ndarray:
         """Torso pose in the world: orientation from the IMU, position from the support foot's
-        planned pose and the support leg's encoder kinematics (legged odometry)."""
+        pose (the odometry's when the plan is anchored on it, else the plan's) and the support
+        leg's encoder kinematics (legged odometry)."""
         idx = self.ik._left if support.side == "left" else self.ik._right
         foot_in_torso = kinematics.leg_fk(support.side, frame.q[idx])
         rot = frame.imu_rot
         foot_world = support.matrix()
+        if self._anchor and self.odometry.side == support.side:  # where odometry has the foot
+            x, y, th = self.odometry.pose
+            foot_world = Footstep._unchecked(float(x), float(y), float(th), support.side).matrix()
         pos = foot_world[:3, 3] - rot @ foot_in_torso[:3, 3]
         return pose_matrix(rot, pos)
 
@@ -172,20 +197,92 @@ class WalkEngine:
 
         return correct
 
+    # ---------------------------------------------------------------- walking where it is sent
+    def _odometry_hook(self, frame, k: int) -> None:
+        """At the first tick of a single support: move the odometry's base to the support foot
+        (the foot-to-foot transform measured at the end of the double support, both feet
+        loaded) and re-anchor the plan's remaining steps on it."""
+        plan = self.plan
+        if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0:
+            return
+        step = plan.step_at(k)
+        pose = self.odometry.switch_support(frame, step.support_side)
+        if self._anchor:
+            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), step.support_side)
+            self.planner.anchor(k, measured)
+
+    def set_command(self, vx: float, vy: float, wz: float):
+        """New walk command [m/s, m/s, rad/s] for the steps not yet started.
+
+        Clipped to the envelope of this walk's gait (the clip message is appended to
+        :attr:`messages` and :attr:`clip_messages`); returns the
+        :class:`~zmpwalk.gait.footsteps.CommandClip`. After :meth:`stop` it changes nothing.
+        """
+        clip = self.planner.set_command(vx, vy, wz, self.k)
+        if clip.clipped:
+            self.clip_messages.append(clip.message())
+            self.messages.append(clip.message())
+        return clip
+
+    def stop(self) -> int:
+        """End the walk standing: the next step that can still change closes the feet; the plan
+        then finishes with the final double support and stand. Returns the walk's step count."""
+        return self.planner.stop(self.k)
+
+    def set_target(self, x: float, y: float, theta: float) -> int:
+        """Walk to the torso pose (x, y, theta) [m, m, rad] of the start frame and stop there
+        (omnidirectional, within the gait's limits). Returns the walk's step count."""
+        values = tuple(float(v) for v in (x, y, theta))
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"target must be finite (x, y, theta), got {(x, y, theta)!r}")
+        stance = compose_pose(values, invert_pose(self.torso_in_stance))
+        nominal = self.planner.nominal.steps
+        first = self.planner._first_unstarted(self.k)
+        if first >= len(nominal):
+            raise ValueError("the walk is closing its last step; a target can no longer be set")
+        st = nominal[first]
+        feet = {st.support_side: st.support, st.swing_side: st.start}
+        commands = steps_to_target(
+            (feet["left"], feet["right"]), stance, self.cfg.gait,
+            first_swing=st.swing_side if first > 0 else None,
+        )  # fmt: skip
+        self.planner.set_step_commands(commands, self.k)
+        self.target = values
+        return self.planner.n_steps
+
+    def commanded_pose(self) -> tuple[float, float, float]:
+        """The torso pose (start frame) the commands ask for at the end of the walk: the target
+        if one is set, else the nominal plan's final stance composed with the torso's offset in
+        the start stance (the nominal plan integrates the applied commands step by step)."""
+        if self.target is not None:
+            return self.target
+        left, right = self.planner.nominal.final_stance
+        dth = math.remainder(right.theta - left.theta, 2 * math.pi)
+        centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y), left.theta + 0.5 * dth)
+        return tuple(float(v) for v in compose_pose(centre, self.torso_in_stance))
+
     def tick(self) -> dict:
         """Run one control period; returns the log row of this tick."""
         if self.finished:
             raise ValueError("the walk plan is finished; build a new engine to walk again")
         t_start = time.perf_counter()
-        k, plan, robot = self.k, self.plan, self.robot
+        k, robot = self.k, self.robot
         frame = robot.read()
+        self._odometry_hook(frame, k)
+        plan = self.plan
         fs = plan.foot_state(k)
         window = plan.window(k, self.window_length)
-        contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
         # --- measurements in the world frame (legged odometry)
-        off = level_to_world_offset(frame, self._planned(fs), contact)
-        com_enc = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
-        zmp_meas = frame.zmp[:2] + off
+        com_level = encoder_com_level(frame, self.body.com(frame.q))[:2]
+        if self._anchor:
+            com_enc = self.odometry.to_world(frame, com_level)
+            zmp_meas = self.odometry.to_world(frame, frame.zmp[:2])
+        else:  # the feet in contact assumed where the open-loop plan put them
+            contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
+            off = level_to_world_offset(frame, self._planned(fs), contact)
+            com_enc = com_level + off
+            zmp_meas = frame.zmp[:2] + off
+        odom = self.odometry.torso(frame)
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -235,6 +332,8 @@ class WalkEngine:
         self.k += 1
         info = self.controller.info()
         bias = self.estimator.bias
+        step = plan.step_at(k)
+        command = (0.0, 0.0, 0.0) if step is None else step.command
         return {
             "t": k * self.model.ts, "phase": int(fs.phase),
             "step": -1 if fs.step_index is None else fs.step_index,
@@ -251,4 +350,6 @@ class WalkEngine:
             "ik_clipped": int(sol.clipped),
             "plan_left_x": fs.left.x, "plan_left_y": fs.left.y,
             "plan_right_x": fs.right.x, "plan_right_y": fs.right.y,
+            "odom_x": odom[0], "odom_y": odom[1], "odom_yaw": odom[2],
+            "cmd_vx": command[0], "cmd_vy": command[1], "cmd_wz": command[2],
         }  # fmt: skip

@@ -99,6 +99,43 @@ class GaitConfig:
         0.03, ge=0.0, le=0.2, doc="bound on the eq. 36 shift of the swing target per axis [m]"
     )
 
+    # --- walking where it is sent (gait/anchoring.py, gait/envelope.py) -----------------------
+    anchor_weights: tuple[float, float, float] = param(
+        (1.0, 0.0, 1.0), ge=0.0, le=1.0,
+        doc="how far the plan's support foot is moved onto the measured one at each change of "
+        "support: (forward, lateral, yaw); 0 keeps the plan's pose on that axis (lateral 1 made "
+        "sideways walks track 52 mm RMS instead of 23, docs/walking.md)",
+    )  # fmt: skip
+    path_gain: float = param(
+        1.0, ge=0.0, le=1.0,
+        doc="pull of each new step's target back toward the commanded (nominal) footstep, after "
+        "the plan is re-anchored on the measured support foot (0: re-anchor only)",
+    )  # fmt: skip
+    path_max_shift_m: float = param(
+        0.03, ge=0.0, le=0.1, doc="bound on that pull per step and axis [m]"
+    )
+    path_max_turn_rad: float = param(0.1, ge=0.0, le=0.5, doc="bound on that pull's yaw [rad]")
+    max_speed_x: float = param(0.30, gt=0.0, le=1.0, doc="envelope: forward speed cap [m/s]")
+    max_speed_x_backward: float = param(
+        0.10, gt=0.0, le=1.0, doc="envelope: backward speed cap [m/s]"
+    )
+    max_speed_y: float = param(0.15, gt=0.0, le=1.0, doc="envelope: sideways speed cap [m/s]")
+    max_turn: float = param(1.0, gt=0.0, le=3.0, doc="envelope: turn rate cap [rad/s]")
+    fast_single_support_s: float = param(
+        0.18, gt=0.0, le=5.0,
+        doc="single support of the fast gait, used when a command needs more than this timing "
+        "reaches (gait/envelope.py) [s]",
+    )  # fmt: skip
+    fast_double_support_s: float = param(
+        0.04, gt=0.0, le=5.0, doc="double support of the fast gait [s]"
+    )
+    fast_max_feet_separation: float = param(
+        0.18, gt=0.0, le=0.5, doc="max lateral sole-centre distance of the fast gait [m]"
+    )
+    fast_max_step_theta: float = param(
+        0.45, ge=0.0, le=1.0, doc="max turn of the swing foot vs the support, fast gait [rad]"
+    )
+
     def __post_init__(self) -> None:
         if not self.min_feet_separation <= self.feet_separation <= self.max_feet_separation:
             raise ConfigError(

@@ -180,14 +180,18 @@ def command_limits(cfg: GaitConfig) -> dict[str, float]:
     """Largest walk command the stepping rule can follow within the step limits.
 
     With step period ``T``: ``vx in [-max_step_x_backward / T, max_step_x / T]``,
-    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``, ``|wz| <= max_step_theta / (2 T)``.
+    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``, ``|wz| <= max_step_theta / (2 T)``,
+    each also capped by the envelope (``max_speed_x``, ``max_speed_x_backward``, ``max_speed_y``,
+    ``max_turn``: what the simulated NAO was measured to walk, docs/walking.md).
     """
     period = cfg.step_period_s
     return {
-        "vx_max": cfg.max_step_x / period,
-        "vx_min": -cfg.max_step_x_backward / period,
-        "vy_max": (cfg.max_feet_separation - cfg.feet_separation) / (2.0 * period),
-        "wz_max": cfg.max_step_theta / (2.0 * period),
+        "vx_max": min(cfg.max_step_x / period, cfg.max_speed_x),
+        "vx_min": -min(cfg.max_step_x_backward / period, cfg.max_speed_x_backward),
+        "vy_max": min(
+            (cfg.max_feet_separation - cfg.feet_separation) / (2.0 * period), cfg.max_speed_y
+        ),
+        "wz_max": min(cfg.max_step_theta / (2.0 * period), cfg.max_turn),
     }
 
 
@@ -228,8 +232,11 @@ def clip_command(vx: float, vy: float, wz: float, cfg: GaitConfig) -> CommandCli
         min(max(requested[1], -lim["vy_max"]), lim["vy_max"]),
         min(max(requested[2], -lim["wz_max"]), lim["wz_max"]),
     )
+    # a request within rounding of a limit (0.15 vs 0.1499999) is not reported as clipped
     axes = tuple(
-        n for n, r, a in zip(("vx", "vy", "wz"), requested, applied, strict=True) if r != a
+        n
+        for n, r, a in zip(("vx", "vy", "wz"), requested, applied, strict=True)
+        if abs(r - a) > 1e-9
     )
     return CommandClip(requested, applied, axes)
 

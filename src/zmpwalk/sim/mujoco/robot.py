@@ -342,14 +342,18 @@ class MujocoNao(Robot):
         r.update_scene(self.data, camera=self._camera)
         return r.render()
 
-    def open_viewer(self) -> bool:
-        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened."""
+    def open_viewer(self, key_callback=None) -> bool:
+        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened.
+
+        ``key_callback(keycode)`` receives the viewer's key presses (GLFW key codes)."""
         if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            print("zmpwalk: no display, running headless", file=sys.stderr)
+            print("zmpwalk: no display for the viewer, running headless", file=sys.stderr)
             return False
         import mujoco.viewer
 
-        self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        self._viewer = mujoco.viewer.launch_passive(
+            self.model, self.data, key_callback=key_callback
+        )
         self._viewer_start = time.perf_counter() - self.time
         return True
 

@@ -1,0 +1,217 @@
+"""A plan anchored on the measured feet that follows commands arriving while it walks.
+
+Two plans are kept side by side:
+
+- the **nominal** plan: the open-loop :class:`~zmpwalk.gait.plan.FootstepPlanner` of the commands
+  actually applied (after clipping), from the start stance: where the commands ask the feet to
+  go (``final_pose_commanded`` in the metrics comes from its final stance);
+- the **anchored** plan, the one the engine walks: at every change of support (the engine's
+  :meth:`SteeredPlanner.anchor`, with the support foot's pose measured by legged odometry) the
+  steps from that one on are rebuilt relative to the measured support foot. The nominal steps
+  are moved rigidly onto it (``D = measured (+) nominal^-1``, so what the controllers see starts
+  from where the foot really is and the error does not accumulate in the reference), and the
+  target of the step that begins is pulled back toward its nominal pose by ``path_gain`` (the
+  shift bounded per step by ``path_max_shift_m`` / ``path_max_turn_rad`` and the landing kept
+  reachable), which closes the loop on where the walk goes: a robot that lands its feet 8 mm
+  long per step ends where it was sent instead of 9 % beyond.
+
+``set_command`` (new velocity for the steps not yet started), ``stop`` (the next feasible step
+closes the feet and the walk ends standing) and ``set_step_commands`` (a whole per-step command
+list, used for walking to a target pose: :mod:`zmpwalk.gait.target`) change the nominal plan;
+the anchored plan follows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from zmpwalk.gait.config import GaitConfig
+from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_command, clip_to_reachable
+from zmpwalk.gait.footsteps import correct_step as _correct_step
+from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan
+
+__all__ = [
+    "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",
+]  # fmt: skip
+
+
+def transform_footstep(pose: Footstep, old: Footstep, new: Footstep) -> Footstep:
+    """``pose`` moved by the rigid motion that takes ``old`` onto ``new`` (yaw kept continuous)."""
+    dth = new.theta - old.theta
+    c, s = math.cos(dth), math.sin(dth)
+    ex, ey = pose.x - old.x, pose.y - old.y
+    return Footstep._unchecked(
+        new.x + c * ex - s * ey, new.y + s * ex + c * ey, pose.theta + dth, pose.side
+    )
+
+
+def blend_footstep(
+    a: Footstep, b: Footstep, gain: float, max_shift: float, max_turn: float
+) -> Footstep:
+    """``a`` moved toward ``b`` by ``gain`` (0: ``a``, 1: ``b``), the move bounded per axis."""
+    dx = min(max(gain * (b.x - a.x), -max_shift), max_shift)
+    dy = min(max(gain * (b.y - a.y), -max_shift), max_shift)
+    dth = min(max(gain * (b.theta - a.theta), -max_turn), max_turn)
+    return Footstep._unchecked(a.x + dx, a.y + dy, a.theta + dth, a.side)
+
+
+def anchored_steps(
+    nominal: Sequence[Step],
+    kept: Sequence[Step],
+    support: Footstep,
+    cfg: GaitConfig,
+    start: tuple[Footstep, Footstep],
+) -> list[Step]:
+    """Steps ``len(kept) ..`` of ``nominal`` rebuilt on the measured ``support`` (pure function).
+
+    The first rebuilt step starts from ``support`` (the pose of its support foot as measured, or
+    as the kept steps left it); its target is the nominal target moved rigidly with the support
+    and then pulled back toward the nominal pose (``cfg.path_gain``, bounded), kept reachable;
+    the later steps follow that target rigidly.
+    """
+    first = len(kept)
+    steps = list(kept)
+    if first >= len(nominal):
+        return steps
+    nom = nominal[first]
+    if support.side != nom.support.side:
+        raise ValueError(
+            f"step {first} stands on the {nom.support.side} foot, got a {support.side} support"
+        )
+    if steps:
+        swing_start = steps[-1].support
+    else:
+        swing_start = start[0] if nom.swing_side == "left" else start[1]
+    moved = transform_footstep(nom.target, nom.support, support)
+    pulled = blend_footstep(
+        moved, nom.target, cfg.path_gain, cfg.path_max_shift_m, cfg.path_max_turn_rad
+    )
+    target, reasons = clip_to_reachable(support, pulled, cfg)
+    steps.append(
+        Step(nom.index, nom.swing_side, support, swing_start, target, nom.command, nom.ss_begin,
+             nom.ss_end, tuple(dict.fromkeys(nom.clipped + reasons)))
+    )  # fmt: skip
+    prev_nominal, prev = nom.target, target
+    for nom in nominal[first + 1 :]:
+        target = transform_footstep(nom.target, prev_nominal, prev)
+        steps.append(
+            Step(nom.index, nom.swing_side, steps[-1].target, steps[-1].support, target,
+                 nom.command, nom.ss_begin, nom.ss_end, nom.clipped)
+        )  # fmt: skip
+        prev_nominal, prev = nom.target, target
+    return steps
+
+
+def partial_anchor(planned: Footstep, measured: Footstep, cfg: GaitConfig) -> Footstep:
+    """The support pose the plan is anchored on: ``planned`` moved toward ``measured`` by
+    ``cfg.anchor_weights`` (forward, lateral in the planned foot's frame; yaw)."""
+    wx, wy, wth = cfg.anchor_weights
+    c, s = math.cos(planned.theta), math.sin(planned.theta)
+    ex, ey = measured.x - planned.x, measured.y - planned.y
+    fx, fy = wx * (c * ex + s * ey), wy * (-s * ex + c * ey)
+    return Footstep._unchecked(
+        planned.x + c * fx - s * fy, planned.y + s * fx + c * fy,
+        planned.theta + wth * (measured.theta - planned.theta), planned.side,
+    )  # fmt: skip
+
+
+class SteeredPlanner(FootstepPlanner):
+    """A :class:`FootstepPlanner` whose plan is anchored on measured feet and can be steered.
+
+    ``plan`` is the anchored plan (the one to walk), ``nominal`` the open-loop plan of the
+    applied commands. Same arguments as :class:`FootstepPlanner`.
+    """
+
+    def __init__(
+        self,
+        cfg: GaitConfig | None = None,
+        n_steps: int = 30,
+        command: Sequence[float] = (0.0, 0.0, 0.0),
+        ts: float = 0.01,
+        start: tuple[Footstep, Footstep] | None = None,
+    ):
+        self.nominal_planner = FootstepPlanner(cfg, n_steps, command, ts=ts, start=start)
+        super().__init__(cfg, n_steps, command, ts=ts, start=start)
+        self.stopped = False
+
+    @property
+    def nominal(self) -> WalkPlan:
+        return self.nominal_planner.plan
+
+    # ------------------------------------------------------------------ rebuilding
+    def _replan(self, first: int) -> None:
+        """Steps ``first ..`` rebuilt on the current plan's support of step ``first``."""
+        nominal = self.nominal_planner._steps
+        first = min(first, len(nominal))
+        kept = self._steps[:first]
+        if first < len(nominal):
+            if first < len(self._steps):
+                support = self._steps[first].support
+            else:  # the plan grew: the support is where the last kept step landed
+                support = kept[-1].target
+            self._rebuild(kept, support)
+        else:
+            self._steps = list(kept)
+            self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+
+    def _rebuild(self, kept: Sequence[Step], support: Footstep) -> None:
+        steps = anchored_steps(self.nominal_planner._steps, kept, support, self.cfg, self.start)
+        for j, (ex, ey, kp) in self._corrections.items():
+            if j >= len(kept) and j < len(steps):
+                st = steps[j]
+                target = _correct_step(st.target, (ex, ey), kp, st.support, self.cfg)
+                steps[j] = Step(st.index, st.swing_side, st.support, st.start, target, st.command,
+                                st.ss_begin, st.ss_end, st.clipped)  # fmt: skip
+        self._steps = steps
+        self._commands = list(self.nominal_planner._commands)
+        self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+
+    def anchor(self, k: int, support: Footstep) -> None:
+        """Re-anchor the plan on the measured pose of the support foot of the step whose single
+        support begins at tick ``k`` (that step and every later one are rebuilt)."""
+        j = next((st.index for st in self._steps if st.ss_begin == k), None)
+        if j is None:
+            raise ValueError(f"no single support begins at tick {k}")
+        self._rebuild(self._steps[:j], partial_anchor(self._steps[j].support, support, self.cfg))
+
+    # ------------------------------------------------------------------ steering
+    def set_command(self, vx: float, vy: float, wz: float, k: int = 0) -> CommandClip:
+        """New command for the steps not yet started at tick ``k`` (clipped; see the report)."""
+        if self.stopped:
+            clip = clip_command(vx, vy, wz, self.cfg)
+            self._clips.append(clip)
+            return clip
+        clip = self.nominal_planner.set_command(vx, vy, wz, k)
+        self._clips.append(clip)
+        self._replan(self._first_unstarted(k))
+        return clip
+
+    def set_step_commands(self, commands: Sequence[tuple[float, float, float]], k: int = 0):
+        """Per-step commands for the steps not yet started at ``k`` (the last one must be the
+        closing step, (0, 0, 0)); the walk gets as many steps as that needs. Commands are
+        assumed within the limits (:func:`~zmpwalk.gait.footsteps.clip_command`)."""
+        first = self._first_unstarted(k)
+        nom = self.nominal_planner
+        commands = [tuple(float(v) for v in c) for c in commands]
+        if not commands or commands[-1] != (0.0, 0.0, 0.0):
+            raise ValueError("step commands must end with the closing step's (0, 0, 0)")
+        nom._commands = nom._commands[:first] + commands
+        nom.n_steps = self.n_steps = len(nom._commands)
+        nom._replan(first)
+        self._replan(first)
+
+    def stop(self, k: int) -> int:
+        """End the walk standing: the first step not started at ``k`` becomes the closing step
+        (or the one after it when that step is already the closing one). Returns the number of
+        steps of the walk."""
+        first = self._first_unstarted(k)
+        nom = self.nominal_planner
+        n = max(first + 1, 1)
+        if n < nom.n_steps:
+            nom._commands = nom._commands[: n - 1] + [(0.0, 0.0, 0.0)]
+            nom.n_steps = self.n_steps = n
+            nom._replan(n - 1)
+            self._replan(n - 1)
+        self.stopped = True
+        return self.n_steps

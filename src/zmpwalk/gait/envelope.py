@@ -1,0 +1,55 @@
+"""The walking envelope: which step timing a walk needs for the commands it will get.
+
+The default timing (``single_support_s`` 0.30 s + ``double_support_s`` 0.06 s) reaches, within
+NAO's step limits, 0.22 m/s forward, 0.10 m/s backward, 0.083 m/s sideways and 0.56 rad/s
+turning. Faster commands need quicker steps: the *fast gait* (``fast_single_support_s`` 0.18 s +
+``fast_double_support_s`` 0.04 s, feet up to ``fast_max_feet_separation`` 0.18 m apart and
+``fast_max_step_theta`` 0.45 rad) reaches the envelope caps (``max_speed_x`` 0.30,
+``max_speed_x_backward`` 0.10, ``max_speed_y`` 0.15 m/s, ``max_turn`` 1.0 rad/s), which are what
+the simulated NAO was measured to walk (docs/walking.md). The timing is chosen once per walk, before
+it starts, from the commands known then (a schedule, a target, the command line): a walk whose
+commands fit the default timing walks exactly as before; a walk that may get any command
+(a keyboard, ``live=True``) takes the fast gait.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Sequence
+
+from zmpwalk.gait.config import GaitConfig
+from zmpwalk.gait.footsteps import command_limits
+
+__all__ = ["fast_gait", "fits", "gait_for_commands"]
+
+
+def fast_gait(cfg: GaitConfig) -> GaitConfig:
+    """``cfg`` with the fast gait's timing and step limits."""
+    return dataclasses.replace(
+        cfg,
+        single_support_s=cfg.fast_single_support_s,
+        double_support_s=cfg.fast_double_support_s,
+        max_feet_separation=max(cfg.fast_max_feet_separation, cfg.feet_separation),
+        max_step_theta=cfg.fast_max_step_theta,
+    )
+
+
+def fits(cfg: GaitConfig, command: Sequence[float], tol: float = 1e-9) -> bool:
+    """Whether ``command = (vx, vy, wz)`` is within the limits of ``cfg``'s timing."""
+    lim = command_limits(cfg)
+    vx, vy, wz = (float(c) for c in command)
+    return (
+        lim["vx_min"] - tol <= vx <= lim["vx_max"] + tol
+        and abs(vy) <= lim["vy_max"] + tol
+        and abs(wz) <= lim["wz_max"] + tol
+    )
+
+
+def gait_for_commands(
+    cfg: GaitConfig, commands: Iterable[Sequence[float]], live: bool = False
+) -> GaitConfig:
+    """The gait to walk ``commands`` with: ``cfg`` if they all fit its timing (and the walk is
+    not ``live``), else :func:`fast_gait` (beyond which commands are clipped)."""
+    if live or not all(fits(cfg, c) for c in commands):
+        return fast_gait(cfg)
+    return cfg
