@@ -76,6 +76,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--commands",
+        metavar="FILE",
+        help="command schedule, CSV with the header t,vx,vy,wz (times [s] from the start, "
+        "sorted); a last row 0,0,0 stops the walk standing",
+    )
+    p.add_argument(
+        "--target",
+        metavar="X,Y,THETA",
+        help="walk to this torso pose of the start frame [m, m, rad] and stop there",
+    )
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="live MuJoCo viewer (when a display exists); arrow keys and ',' '.' change the "
+        "command, Space zeroes it, Backspace or S stops",
+    )
     p.set_defaults(func=run)
 
 
@@ -155,21 +172,47 @@ def format_summary(m: dict) -> str:
         f"  real time     x{_num(m['realtime_factor'], '.1f')} "
         f"({m['duration_s']:.2f} s simulated in {m['wall_time_s']:.2f} s)",
     ]
+    if m.get("final_pose_true") is not None:
+        tp, cp, op = m["final_pose_true"], m["final_pose_commanded"], m["final_pose_odometry"]
+        lines.append(
+            f"  final pose    true ({tp[0]:.3f}, {tp[1]:.3f}, {tp[2]:.3f}), commanded ({cp[0]:.3f},"
+            f" {cp[1]:.3f}, {cp[2]:.3f}), odometry ({op[0]:.3f}, {op[1]:.3f}, {op[2]:.3f}) "
+            f"[m, m, rad]; error {m['pose_error_m'] * 1e3:.1f} mm, yaw {m['yaw_error_rad']:+.3f}"
+            f" rad; odometry error {m['odometry_error_m'] * 1e3:.1f} mm"
+        )
     if m.get("clipped_commands"):
         lines.append(f"  clipped       {'; '.join(m['clipped_commands'])}")
     lines.append(f"  files         {out}/: {' '.join(m['files'].values())}")
     return "\n".join(lines)
 
 
+def steering(args: argparse.Namespace):
+    """The command source and target of ``--commands`` / ``--target`` (``ValueError`` if bad)."""
+    from zmpwalk.engine.commands import ScheduleSource
+    from zmpwalk.gait.target import parse_target
+
+    given = [o for o, v in (("--commands", args.commands), ("--target", args.target)) if v]
+    if len(given) > 1:
+        raise ValueError("--commands and --target cannot be combined (choose one)")
+    source = ScheduleSource(args.commands) if args.commands else None
+    target = parse_target(args.target) if args.target else None
+    if (source is not None or target is not None) and args.viewer:
+        print("zmpwalk walk: --viewer shows the walk; its keys are ignored with --commands or "
+              "--target", file=sys.stderr)
+    return source, target
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
+    source, target = steering(args)
     from zmpwalk.engine.run import new_run_dir, run_walk
 
     out = Path(args.out) if args.out else new_run_dir("walk")
     metrics = run_walk(
-        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress, stream=sys.stderr
-    )
+        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
+        stream=sys.stderr, commands=source, target=target, viewer=args.viewer,
+    )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:
         print("zmpwalk walk: the robot fell (--fail-on-fall)", file=sys.stderr)

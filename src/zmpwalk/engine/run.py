@@ -38,8 +38,7 @@ from zmpwalk.engine.commands import KEY_HELP, STOP, CommandSource, ScheduleSourc
 from zmpwalk.engine.progress import Progress
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.engine.walk import LOG_COLUMNS
-from zmpwalk.gait.envelope import gait_for_commands
-from zmpwalk.gait.footsteps import clip_command
+from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -205,7 +204,10 @@ def run_walk(
     )
     fall_stop = cfg.engine.fall_stop
     bar = Progress(
-        min(plan.n_samples, max_ticks + 400), label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
+        min(plan.n_samples, max_ticks + 400),
+        label=f"walk {cfg.engine.controller}",
+        stream=stream,
+        enabled=progress,
     )
     rows: list[dict] = []
     error: BaseException | None = None
@@ -311,14 +313,16 @@ def steered_config(
             raise ValueError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
     if viewer and commands is None:
         commands = KeyboardSource()
-    if commands is None and target is None:
-        return cfg, None, []
+    if commands is None and target is None:  # one command: the fast gait only if it needs it
+        eng = cfg.engine
+        gait = gait_for_commands(cfg.gait, [(eng.speed, eng.lateral, eng.turn)])
+        return dataclasses.replace(cfg, gait=gait), None, []
     known = commands.commands if isinstance(commands, ScheduleSource) else []
     live = commands is not None and not isinstance(commands, ScheduleSource)
     gait = gait_for_commands(cfg.gait, [tuple(c) for c in known], live=live)
     warnings = []
     for t, v in getattr(commands, "rows", []):
-        clip = clip_command(*v, gait)
+        clip = envelope_clip(*v, gait)
         if clip.clipped:
             warnings.append(f"--commands t = {t:g} s: {clip.message()}")
     steps = max(2, math.ceil(cfg.engine.max_duration_s / gait.step_period_s))

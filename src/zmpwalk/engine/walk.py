@@ -139,7 +139,9 @@ class WalkEngine:
         )
         self._anchor = eng.anchor_on_odometry
         left, right = self.planner.start
-        centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y), 0.5 * (left.theta + right.theta))
+        centre = (
+            0.5 * (left.x + right.x), 0.5 * (left.y + right.y), 0.5 * (left.theta + right.theta)
+        )  # fmt: skip
         self.torso_in_stance = relative_pose(centre, self.odometry.torso(frame))
         self.target: tuple[float, float, float] | None = None
         self.messages: list[str] = []  # clip warnings of commands given while walking

@@ -27,7 +27,8 @@ import math
 from collections.abc import Sequence
 
 from zmpwalk.gait.config import GaitConfig
-from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_command, clip_to_reachable
+from zmpwalk.gait.envelope import envelope_clip
+from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
 from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan
 
@@ -177,12 +178,13 @@ class SteeredPlanner(FootstepPlanner):
 
     # ------------------------------------------------------------------ steering
     def set_command(self, vx: float, vy: float, wz: float, k: int = 0) -> CommandClip:
-        """New command for the steps not yet started at tick ``k`` (clipped; see the report)."""
+        """New command for the steps not yet started at tick ``k``, clipped to the envelope
+        (:func:`~zmpwalk.gait.envelope.envelope_clip`; the report is returned)."""
+        clip = envelope_clip(vx, vy, wz, self.cfg)
         if self.stopped:
-            clip = clip_command(vx, vy, wz, self.cfg)
             self._clips.append(clip)
             return clip
-        clip = self.nominal_planner.set_command(vx, vy, wz, k)
+        self.nominal_planner.set_command(*clip.applied, k)
         self._clips.append(clip)
         self._replan(self._first_unstarted(k))
         return clip

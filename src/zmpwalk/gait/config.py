@@ -115,6 +115,13 @@ class GaitConfig:
         0.03, ge=0.0, le=0.1, doc="bound on that pull per step and axis [m]"
     )
     path_max_turn_rad: float = param(0.1, ge=0.0, le=0.5, doc="bound on that pull's yaw [rad]")
+    target_speed_x: float = param(
+        0.15, gt=0.0, le=1.0, doc="walking to a target: forward speed budget [m/s] (gait/target.py)"
+    )
+    target_speed_y: float = param(
+        0.05, gt=0.0, le=1.0, doc="walking to a target: sideways speed budget [m/s]"
+    )
+    target_turn: float = param(0.3, gt=0.0, le=3.0, doc="walking to a target: turn budget [rad/s]")
     max_speed_x: float = param(0.30, gt=0.0, le=1.0, doc="envelope: forward speed cap [m/s]")
     max_speed_x_backward: float = param(
         0.10, gt=0.0, le=1.0, doc="envelope: backward speed cap [m/s]"

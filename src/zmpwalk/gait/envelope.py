@@ -18,9 +18,9 @@ import dataclasses
 from collections.abc import Iterable, Sequence
 
 from zmpwalk.gait.config import GaitConfig
-from zmpwalk.gait.footsteps import command_limits
+from zmpwalk.gait.footsteps import CommandClip, clip_command, command_limits
 
-__all__ = ["fast_gait", "fits", "gait_for_commands"]
+__all__ = ["fast_gait", "fits", "gait_for_commands", "envelope_clip"]
 
 
 def fast_gait(cfg: GaitConfig) -> GaitConfig:
@@ -53,3 +53,20 @@ def gait_for_commands(
     if live or not all(fits(cfg, c) for c in commands):
         return fast_gait(cfg)
     return cfg
+
+
+def envelope_clip(vx: float, vy: float, wz: float, cfg: GaitConfig) -> CommandClip:
+    """A command clipped to the envelope of ``cfg``'s gait: each axis to
+    :func:`~zmpwalk.gait.footsteps.command_limits`, then the three together scaled (direction
+    kept) into the budget ``|vx| / vx_lim + |vy| / vy_max + |wz| / wz_max <= 1`` (``vx_lim``
+    the forward or backward limit), as RoboCup walks share one step size between the axes; the
+    single-axis walks of the envelope are on its edge. Reported as clipped axis ``"budget"``."""
+    clip = clip_command(vx, vy, wz, cfg)
+    lim = command_limits(cfg)
+    ax, ay, aw = clip.applied
+    budget = abs(ax) / (lim["vx_max"] if ax >= 0 else -lim["vx_min"]) + abs(ay) / lim["vy_max"]
+    budget += abs(aw) / lim["wz_max"]
+    if budget <= 1.0 + 1e-9:
+        return clip
+    applied = (ax / budget, ay / budget, aw / budget)
+    return CommandClip(clip.requested, applied, (*clip.clipped_axes, "budget"))

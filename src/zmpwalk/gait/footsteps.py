@@ -215,8 +215,10 @@ class CommandClip:
         parts = []
         names = ("vx", "vy", "wz")
         for i, n in enumerate(names):
-            if n in self.clipped_axes:
+            if n in self.clipped_axes or "budget" in self.clipped_axes:
                 parts.append(f"{n} {self.requested[i]:.4g} -> {self.applied[i]:.4g}")
+        if "budget" in self.clipped_axes:
+            parts.append("(the three axes share one envelope budget)")
         return "walk command clipped to the step limits: " + ", ".join(parts)
 
 

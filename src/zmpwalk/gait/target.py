@@ -4,8 +4,10 @@ The stepping rule (:mod:`zmpwalk.gait.footsteps`) moves a walk frame between the
 ``(vx T, 2 vy T, 2 wz T)`` per step (the lateral and turning parts on the steps of the foot on
 that side). :func:`steps_to_target` chooses, step after step, the command that would take the walk
 frame onto the target in one step (``vx = e_x / T``, ``vy = e_y / (2T)``, ``wz = e_theta / (2T)``
-with ``e`` the target in the current walk frame), clipped to the limits — full speed while far,
-the remainder on the last steps — until the frame is within ``tol_m`` / ``tol_rad`` of the target,
+with ``e`` the target in the current walk frame), scaled so the three axes share one speed budget
+(``gait.target_speed_x``, ``target_speed_y``, ``target_turn``: speeds the simulated NAO walks
+reliably) and ramped up over the first :data:`RAMP_STEPS` steps — full speed while far, the
+remainder on the last steps — until the frame is within ``tol_m`` / ``tol_rad`` of the target,
 then closes the feet (omnidirectional: the three axes move together).
 """
 
@@ -18,7 +20,21 @@ from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.footsteps import Footstep, clip_command, next_footstep, other_side
 from zmpwalk.gait.plan import _first_swing_side
 
-__all__ = ["parse_target", "steps_to_target", "walk_frame"]
+__all__ = ["parse_target", "steps_to_target", "walk_frame", "RAMP_STEPS"]
+
+RAMP_STEPS = 3  # the first steps of a target walk ramp up to its speed over this many steps
+
+
+def _bounded(command: Sequence[float], cfg: GaitConfig) -> tuple[float, float, float]:
+    """The command scaled (direction kept) so that ``|vx| / target_speed_x + |vy| /
+    target_speed_y + |wz| / target_turn <= 1``: the axes share one budget."""
+    budget = (
+        abs(command[0]) / cfg.target_speed_x
+        + abs(command[1]) / cfg.target_speed_y
+        + abs(command[2]) / cfg.target_turn
+    )
+    scale = 1.0 / budget if budget > 1.0 else 1.0
+    return tuple(scale * c for c in command)  # type: ignore[return-value]
 
 
 def parse_target(text: str) -> tuple[float, float, float]:
@@ -75,8 +91,10 @@ def steps_to_target(
         ex, ey, eth = _local(walk_frame(support, cfg), target)
         if abs(ex) < tol_m and abs(ey) < tol_m and abs(eth) < tol_rad:
             return commands + [(0.0, 0.0, 0.0)]
-        clip = clip_command(ex / period, ey / (2 * period), eth / (2 * period), cfg)
-        commands.append(clip.applied)
-        feet[swing] = next_footstep(support, clip.applied, cfg)[0]
+        command = _bounded((ex / period, ey / (2 * period), eth / (2 * period)), cfg)
+        ramp = min(1.0, (len(commands) + 1) / RAMP_STEPS)
+        command = clip_command(*(ramp * c for c in command), cfg).applied
+        commands.append(command)
+        feet[swing] = next_footstep(support, command, cfg)[0]
         swing = other_side(swing)
     raise ValueError(f"target {tuple(target)} not reached within {max_steps} steps")
