@@ -147,7 +147,9 @@ class SteeredPlanner(FootstepPlanner):
         first = min(first, len(nominal))
         kept = self._steps[:first]
         if first < len(nominal):
-            if first < len(self._steps):
+            if first == 0:  # nothing walked yet: the start stance (the first swing may change)
+                support = nominal[0].support
+            elif first < len(self._steps):
                 support = self._steps[first].support
             else:  # the plan grew: the support is where the last kept step landed
                 support = kept[-1].target
