@@ -50,6 +50,8 @@ RUN_LOG_COLUMNS = (
     "torso_x", "torso_y", "torso_yaw",
 )  # fmt: skip
 
+OPEN_ENDED_STEPS = 16  # the first plan of a walk driven by a command source (then rolling)
+
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
          "zmp_y": "zmp_y.png", "bias": "bias.png", "video": "walk.mp4"}  # fmt: skip
 
@@ -183,6 +185,7 @@ def run_walk(
         if viewer and robot.open_viewer(key_callback=getattr(commands, "key", None)):
             print(KEY_HELP, file=stream)
         engine = WalkEngine(cfg, robot, q0)
+        engine.open_ended = commands is not None
         if target is not None:
             engine.set_target(*target)
     except BaseException:
@@ -325,7 +328,8 @@ def steered_config(
         clip = envelope_clip(*v, gait)
         if clip.clipped:
             warnings.append(f"--commands t = {t:g} s: {clip.message()}")
-    steps = max(2, math.ceil(cfg.engine.max_duration_s / gait.step_period_s))
+    # a rolling horizon of steps when commands arrive while walking (WalkEngine.open_ended)
+    steps = OPEN_ENDED_STEPS if commands is not None else 2
     engine = dataclasses.replace(cfg.engine, speed=0.0, lateral=0.0, turn=0.0, steps=steps)
     return dataclasses.replace(cfg, gait=gait, engine=engine), commands, warnings
 

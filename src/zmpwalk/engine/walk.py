@@ -145,6 +145,7 @@ class WalkEngine:
         self.torso_in_stance = relative_pose(centre, self.odometry.torso(frame))
         self.target: tuple[float, float, float] | None = None
         self.messages: list[str] = []  # clip warnings of commands given while walking
+        self.open_ended = False  # a rolling horizon of steps (commands arriving while walking)
         off = level_to_world_offset(frame, self._planned(fs), ("left", "right"))
         com0 = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
         self.x_cmd = np.zeros((2, 3))
@@ -238,7 +239,7 @@ class WalkEngine:
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"target must be finite (x, y, theta), got {(x, y, theta)!r}")
         stance = compose_pose(values, invert_pose(self.torso_in_stance))
-        nominal = self.planner.nominal.steps
+        nominal = self.planner.nominal_planner._steps
         first = self.planner._first_unstarted(self.k)
         if first >= len(nominal):
             raise ValueError("the walk is closing its last step; a target can no longer be set")
@@ -270,6 +271,8 @@ class WalkEngine:
         t_start = time.perf_counter()
         k, robot = self.k, self.robot
         frame = robot.read()
+        if self.open_ended:
+            self.planner.extend(k)
         self._odometry_hook(frame, k)
         plan = self.plan
         fs = plan.foot_state(k)

@@ -30,7 +30,7 @@ from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.envelope import envelope_clip
 from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
-from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan
+from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, _build_steps
 
 __all__ = [
     "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",
@@ -117,6 +117,24 @@ def partial_anchor(planned: Footstep, measured: Footstep, cfg: GaitConfig) -> Fo
     )  # fmt: skip
 
 
+class _NominalPlanner(FootstepPlanner):
+    """The nominal plan: its steps are rebuilt on every change, its sampled
+    :class:`WalkPlan` only when asked for (the walk itself runs on the anchored plan)."""
+
+    def _replan(self, first: int) -> None:
+        self._steps = _build_steps(
+            self.cfg, self.timing, self.start, self._commands, self._corrections,
+            self._steps[:first],
+        )  # fmt: skip
+        self._plan = None
+
+    @property
+    def plan(self) -> WalkPlan:
+        if self._plan is None:
+            self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+        return self._plan
+
+
 class SteeredPlanner(FootstepPlanner):
     """A :class:`FootstepPlanner` whose plan is anchored on measured feet and can be steered.
 
@@ -132,7 +150,7 @@ class SteeredPlanner(FootstepPlanner):
         ts: float = 0.01,
         start: tuple[Footstep, Footstep] | None = None,
     ):
-        self.nominal_planner = FootstepPlanner(cfg, n_steps, command, ts=ts, start=start)
+        self.nominal_planner = _NominalPlanner(cfg, n_steps, command, ts=ts, start=start)
         super().__init__(cfg, n_steps, command, ts=ts, start=start)
         self.stopped = False
 
@@ -204,6 +222,22 @@ class SteeredPlanner(FootstepPlanner):
         nom.n_steps = self.n_steps = len(nom._commands)
         nom._replan(first)
         self._replan(first)
+
+    def extend(self, k: int, ahead: int = 6, more: int = 10) -> bool:
+        """Rolling horizon of an open-ended walk: when fewer than ``ahead`` steps are planned
+        beyond the first one not started at ``k``, the closing step becomes a walking step with
+        the last command and ``more`` steps follow (then a closing step again), so that a
+        walk's planning cost stays bounded by its horizon. Returns whether it extended."""
+        first = self._first_unstarted(k)
+        nom = self.nominal_planner
+        if self.stopped or first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
+            return False
+        last = nom._commands[-2] if nom.n_steps > 1 else (0.0, 0.0, 0.0)
+        nom._commands = nom._commands[:-1] + [last] * (more + 1) + [(0.0, 0.0, 0.0)]
+        nom.n_steps = self.n_steps = len(nom._commands)
+        nom._replan(first)
+        self._replan(first)
+        return True
 
     def stop(self, k: int) -> int:
         """End the walk standing: the first step not started at ``k`` becomes the closing step
