@@ -8,6 +8,7 @@ import pytest
 
 from zmpwalk.nao import description as nao
 from zmpwalk.nao import kinematics as kin
+from zmpwalk.nao import rotations
 
 
 def _com_from_link_poses(model: kin.BodyModel, q) -> np.ndarray:
@@ -74,8 +75,8 @@ def test_cheap_rotation_products_equal_the_full_products_bit_for_bit():
     for _ in range(200):
         m = tuple(rng.normal(size=9).tolist())
         a = float(rng.uniform(-math.pi, math.pi))
-        assert kin._mul_rx(m, a) == kin._mul(m, kin._rx(a))
-        assert kin._mul_ry(m, a) == kin._mul(m, kin._ry(a))
+        assert rotations.mul_rx(m, a) == rotations.mul(m, rotations.rx(a))
+        assert rotations.mul_ry(m, a) == rotations.mul(m, rotations.ry(a))
 
 
 def test_leg_inputs_are_still_validated():
@@ -91,3 +92,17 @@ def test_leg_inputs_are_still_validated():
     skew[:3, :3] *= 1.01
     with pytest.raises(ValueError, match="rotation matrix"):
         kin.solve_legs(skew, kin.leg_fk("right", q))
+
+
+def test_com_and_link_frame_agrees_with_link_poses_and_com():
+    model = kin.BodyModel()
+    q = np.random.default_rng(7).uniform(-0.3, 0.3, len(nao.JOINT_NAMES))
+    rot, pos = model.link_poses(q)
+    for link in ("l_ankle", "r_ankle", "torso"):
+        com, R, p = model.com_and_link_frame(q, link)
+        i = model.link_names.index(link)
+        np.testing.assert_allclose(com, model.com(q), rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(np.reshape(R, (3, 3)), rot[i])
+        np.testing.assert_array_equal(p, pos[i])
+    with pytest.raises(ValueError, match="unknown link 'foot'"):
+        model.com_and_link_frame(q, "foot")
