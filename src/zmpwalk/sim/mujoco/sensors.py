@@ -13,7 +13,7 @@ Pure maths first:
   least-squares solve takes over, so a CoP outside the hull is read on the hull's boundary,
   as a real FSR foot would. :class:`FsrLayout` precomputes the (constant) matrices of one
   foot for the hot path: the minimum-norm solution is then four scalar dot products, and the
-  fallback calls the compiled Lawson-Hanson routine of :func:`scipy.optimize.nnls` directly.
+  fallback is :func:`scipy.optimize.nnls` (Lawson-Hanson) on the precomputed scaled matrix.
 - :func:`fsr_cop`: the CoP implied by 4 FSR forces, ``sum f_i p_i / sum f_i``.
 
 Then :class:`SensorModel`, the stateful corruption of the ideal readings (paper section VI):
@@ -47,38 +47,6 @@ __all__ = [
 _MOMENT_SCALE = 0.05  # [m]: weights moment rows against the force row in the NNLS fallback
 _INV_MOMENT_SCALE = 1.0 / _MOMENT_SCALE
 _ROW_SCALE = np.array([1.0, _INV_MOMENT_SCALE, _INV_MOMENT_SCALE])
-
-
-def _compiled_nnls():
-    """The compiled Lawson-Hanson routine behind :func:`scipy.optimize.nnls`, called without
-    the public wrapper's argument handling (~10 us per call), if this SciPy has it and it
-    agrees with the public function on a test problem; else ``None`` (the public one is used)."""
-    try:
-        from scipy.optimize._slsqplib import nnls as routine
-    except ImportError:
-        return None
-    a = np.array([[1.0, 1.0, 1.0, 1.0], [2.0, 2.0, -1.0, -1.0], [1.0, -1.0, 1.0, -1.0]])
-    b = np.array([1.0, 3.0, 0.5])
-    try:
-        x, rnorm, _ = routine(a, b, 12)
-    except Exception:  # a different signature in this SciPy version
-        return None
-    x_ref, rnorm_ref = nnls(a, b)
-    if not (np.array_equal(x, x_ref) and rnorm == rnorm_ref):
-        return None
-    return routine
-
-
-_NNLS_ROUTINE = _compiled_nnls()
-
-
-def _nnls(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``scipy.optimize.nnls(a, b)[0]`` for a C-contiguous float ``a`` and finite ``b``."""
-    if _NNLS_ROUTINE is not None:
-        x, _, info = _NNLS_ROUTINE(a, b, 3 * a.shape[1])
-        if info != 3:  # 3: iteration limit; let the public function raise its error
-            return x
-    return nnls(a, b)[0]
 
 
 def _fsr_xy_in_foot(side: str) -> np.ndarray:
@@ -151,7 +119,7 @@ def _distribute(fz: float, cop_x: float, cop_y: float, pinv: list[list[float]],
     if a_scaled is None:
         a_scaled = np.ascontiguousarray(fsr_matrix(fsr_xy) * _ROW_SCALE[:, None])
     wrench = np.array([fz, mx * _INV_MOMENT_SCALE, my * _INV_MOMENT_SCALE])
-    return _nnls(a_scaled, wrench)
+    return nnls(a_scaled, wrench)[0]
 
 
 class FsrLayout:
