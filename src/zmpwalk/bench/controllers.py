@@ -39,6 +39,27 @@ def _controllers(model: CartTable, cfg: LMPCConfig):
     return preview, lmpc, exact, penalty
 
 
+def _selected_benches(benches) -> list[int]:
+    """Indices in :data:`CONTROLLER_BENCHES` of ``benches`` (checked)."""
+    unknown = set(benches) - set(CONTROLLER_BENCHES)
+    if unknown or not benches:
+        raise ValueError(f"benches must be among {CONTROLLER_BENCHES}, got {benches!r}")
+    return [CONTROLLER_BENCHES.index(b) for b in CONTROLLER_BENCHES if b in benches]
+
+
+def _warm_up(run: WalkingRun, ticks: int, preview, lmpc, exact, penalty) -> None:
+    """Step every controller on the first ``ticks`` ticks of ``run`` (timings discarded)."""
+    states, zx, zy, th = run.states, run.zref_x, run.zref_y, run.theta
+    for k in range(ticks):
+        x = states[k]
+        for axis, (w, c) in enumerate(((zx[k], preview[0]), (zy[k], preview[1]))):
+            c.step(x[axis], w)
+        for axis, (w, c) in enumerate(((zx[k], lmpc[0]), (zy[k], lmpc[1]))):
+            c.step(x[axis], w)
+        exact.step(x[0], x[1], zx[k], zy[k], th[k])
+        penalty.step(x[0], x[1], zx[k], zy[k], th[k])
+
+
 def time_controllers(
     run: WalkingRun,
     passes: int,
@@ -68,21 +89,11 @@ def time_controllers(
         exact.reset_stats()
         penalty.reset_stats()
 
-    unknown = set(benches) - set(CONTROLLER_BENCHES)
-    if unknown or not benches:
-        raise ValueError(f"benches must be among {CONTROLLER_BENCHES}, got {benches!r}")
-    selected = [CONTROLLER_BENCHES.index(b) for b in CONTROLLER_BENCHES if b in benches]
+    selected = _selected_benches(benches)
     n_benches = len(selected)
     n = run.n_ticks
     with gc_paused():
-        for k in range(min(warmup, n)):  # warm-up, discarded
-            x = states[k]
-            for axis, (w, c) in enumerate(((zx[k], preview[0]), (zy[k], preview[1]))):
-                c.step(x[axis], w)
-            for axis, (w, c) in enumerate(((zx[k], lmpc[0]), (zy[k], lmpc[1]))):
-                c.step(x[axis], w)
-            exact.step(x[0], x[1], zx[k], zy[k], th[k])
-            penalty.step(x[0], x[1], zx[k], zy[k], th[k])
+        _warm_up(run, min(warmup, n), preview, lmpc, exact, penalty)
         for p in range(passes):
             reset_all()
             for k in range(n):

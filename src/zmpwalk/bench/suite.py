@@ -105,27 +105,52 @@ def run_benchmarks(
     log: Callable[[str], None] | None = None,
 ) -> dict:
     """Run every benchmark (see the module docstring); progress lines go to ``log``."""
-    from zmpwalk.bench.controllers import time_controllers, time_hard_cases, time_solvers
-    from zmpwalk.bench.solvers import available_adapters
-    from zmpwalk.bench.walkrun import QPSet, record_walking_run
+    from zmpwalk.bench.walkrun import record_walking_run
     from zmpwalk.control.config import LMPCConfig
 
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     t_start = time.perf_counter()
     cfg = LMPCConfig()
-    rows: list[Row] = []
 
     log("recording the walking run (exact constrained LMPC on the Cart-and-Table simulator)")
     run = record_walking_run(settings.ticks, cfg)
     log(f"  {run.description}")
+    rows = _controller_rows(run, settings, cfg, log)
+    rows += _hard_tick_rows(settings, cfg, log)
+    rows += _qp_solver_rows(run, settings, cfg, log)
+    rows += _conventional_rows(run, settings, cfg, log)
+    rows += _straight_walk_rows(settings, cfg, log)
+    with_sim = not skip_sim
+    if with_sim:
+        rows += _simulated_nao_rows(settings, log)
 
-    # ---- controllers, side by side on the same ticks
+    by_name = {r.name: r for r in rows}
+    report = {
+        "machine": {**machine_info(), "timer_floor_ns": timer_floor_ns()},
+        "versions": versions(),
+        "settings": {**asdict(settings), "skip_sim": bool(skip_sim),
+                     "command": "zmpwalk bench" + (" --quick" if settings.quick else "")
+                     + (" --skip-sim" if skip_sim else "")},  # fmt: skip
+        "scenario": run.description
+        + f"; the orientation window changes on {run.orientation_changes} ticks",
+        "control_period_us": CONTROL_PERIOD_US,
+        "duration_s": time.perf_counter() - t_start,
+        "results": [r.to_json() for r in rows],
+        "targets": evaluate_targets(by_name, with_sim),
+    }
+    return report
+
+
+def _controller_rows(run, settings: BenchSettings, cfg, log) -> list[Row]:
+    """The controllers, side by side on the same ticks of the walking run."""
+    from zmpwalk.bench.controllers import time_controllers
+
     log(f"timing the controllers: {settings.controller_passes} passes of {run.n_ticks} ticks")
     ctl = time_controllers(run, settings.controller_passes, cfg=cfg)
     s = ctl["samples"]
-    rows.append(summarize("preview.step", s["preview.step"].select(),
-                          "PreviewController.step, one axis per call (the engine makes two), "
-                          "Np = 100, with the integral of the error"))  # fmt: skip
+    rows = [summarize("preview.step", s["preview.step"].select(),
+                      "PreviewController.step, one axis per call (the engine makes two), "
+                      "Np = 100, with the integral of the error")]  # fmt: skip
     rows.append(summarize("lmpc.step", s["lmpc.step"].select(),
                           "LaguerreMPC.step (unconstrained, eqs. 26-27), one axis per call, "
                           "Np = 100, N = 15, alpha = 0.8"))  # fmt: skip
@@ -157,6 +182,12 @@ def run_benchmarks(
         f"{int(iters.max()) if len(iters) else 0}; per pass {pst.fallbacks} fallbacks",
         extra_all=gap_extra, extra_active=gap_extra,
     )  # fmt: skip
+    return rows
+
+
+def _hard_tick_rows(settings: BenchSettings, cfg, log) -> list[Row]:
+    """The hard single ticks (a push at the ankle limit, an infeasible QP), by name."""
+    from zmpwalk.bench.controllers import time_hard_cases
 
     log(f"timing the hard single ticks ({settings.hard_calls} calls each)")
     hard = time_hard_cases(settings.hard_calls, cfg)
@@ -173,9 +204,15 @@ def run_benchmarks(
             status=sol.status, qp_status=sol.qp_status, iterations=int(sol.iterations),
         )  # fmt: skip
         hard_rows[name] = row
-    rows += [hard_rows[n] for n in sorted(hard_rows)]
+    return [hard_rows[n] for n in sorted(hard_rows)]
 
-    # ---- the same QPs, third-party solvers through their own APIs
+
+def _qp_solver_rows(run, settings: BenchSettings, cfg, log) -> list[Row]:
+    """The same QPs, third-party solvers through their own APIs."""
+    from zmpwalk.bench.controllers import time_solvers
+    from zmpwalk.bench.solvers import available_adapters
+    from zmpwalk.bench.walkrun import QPSet
+
     qp_names, missing = available_adapters(QP_SOLVERS)
     if "daqp" not in qp_names:
         raise ValueError("the benchmarks need daqp (a dependency of zmpwalk)")
@@ -183,6 +220,7 @@ def run_benchmarks(
     ticks = list(range(0, run.n_ticks, settings.qp_stride))
     log(f"timing QP solvers {', '.join(qp_names)} on {len(ticks)} QPs x {settings.qp_passes}")
     qpr = time_solvers(lag, qp_names, ticks, settings.qp_passes)
+    rows: list[Row] = []
     for name in qp_names:
         acc = qpr["accuracy"][name]
         rows += _split(
@@ -195,14 +233,22 @@ def run_benchmarks(
         )  # fmt: skip
     for name in missing:
         log(f"  {name} is not installed: no qp.{name} row")
+    return rows
 
-    # ---- conventional LMPC: 2 Np variables, same constraints
+
+def _conventional_rows(run, settings: BenchSettings, cfg, log) -> list[Row]:
+    """Conventional LMPC: 2 Np variables, the same constraints."""
+    from zmpwalk.bench.controllers import time_solvers
+    from zmpwalk.bench.solvers import available_adapters
+    from zmpwalk.bench.walkrun import QPSet
+
     conv = QPSet.conventional(run, cfg)
     cticks = list(range(0, run.n_ticks, settings.conventional_stride))
     cnames, _ = available_adapters(CONVENTIONAL_SOLVERS)
     log(f"timing conventional LMPC ({conv.n_variables} variables) on {len(cticks)} QPs x "
         f"{settings.conventional_passes}")
     cres = time_solvers(conv, cnames, cticks, settings.conventional_passes)
+    rows: list[Row] = []
     for name in cnames:
         acc = cres["accuracy"][name]
         rows += _split(
@@ -212,14 +258,20 @@ def run_benchmarks(
             f"vs daqp: max cost gap {_fmt(acc['max_cost_gap'])}, failures {acc['failures'] or 0}",
             extra_all={"accuracy": acc}, inactive=False,
         )  # fmt: skip
+    return rows
 
-    # ---- the same walk without turning: the constraint matrix never changes
+
+def _straight_walk_rows(settings: BenchSettings, cfg, log) -> list[Row]:
+    """The same walk without turning: the constraint matrix never changes."""
+    from zmpwalk.bench.controllers import time_controllers, time_solvers
+    from zmpwalk.bench.walkrun import QPSet, record_walking_run
+
     log("recording the straight walk (same steps and pushes, no turn)")
     straight = record_walking_run(settings.ticks, cfg, turn=0.0)
     log(f"  {straight.description}")
     sc = time_controllers(straight, max(1, settings.controller_passes // 4), cfg=cfg,
                           benches=("lmpc_constrained.exact",))  # fmt: skip
-    rows += _split(
+    rows = _split(
         "lmpc_constrained.exact.straight", sc["samples"]["lmpc_constrained.exact"],
         "as lmpc_constrained.exact on the straight walk (constant constraint matrix)",
         inactive=False,
@@ -238,62 +290,47 @@ def run_benchmarks(
         "QP warm-starts from the previous one's active set",
         inactive=False,
     )  # fmt: skip
+    return rows
 
-    # ---- closed loop on the simulated NAO
-    sim_info = None
-    if not skip_sim:
-        from zmpwalk.bench.engine import time_engine_walk, time_physics
 
-        log(f"walking {settings.engine_steps} steps with the engine on MujocoNao (ideal sensors)"
-            f", {settings.engine_walks} walks")
-        eng = time_engine_walk(settings.engine_steps, settings.engine_walks,
-                               max_ticks=settings.engine_max_ticks)  # fmt: skip
-        log(f"  {eng['stop']}")
-        walk_note = (
-            f"{eng['controller_name']} ({eng['solver']}), ideal sensors, {eng['walks']} walks of "
-            f"{settings.engine_steps} steps planned ({eng['planned_s']:.2f} s each): "
-            f"{eng['stop']}; {len(eng['tick'])} ticks timed (5 warm-up ticks per walk discarded)"
-        )
-        rows.append(summarize("engine.tick", eng["tick"].select(),
-                              "tick_us of WalkEngine.tick (estimation, planning, control, swing, "
-                              "IK; without physics); " + walk_note))  # fmt: skip
-        rows.append(summarize("engine.controller", eng["controller"].select(),
-                              "controller_us of the same ticks (the controller adapter's step)"))
-        rows.append(Row(
-            "sim.realtime_factor", value=float(eng["realtime_factor"]), calls=len(eng["loop"]),
-            notes=f"simulated time / wall time of the loop (engine tick + robot.step()): "
-            f"{eng['sim_time_s']:.2f} s in {eng['wall_time_s']:.3f} s; " + walk_note,
-            extra={"fell": "FELL" in eng["stop"], "stop": eng["stop"],
-                   "sim_time_s": eng["sim_time_s"], "wall_time_s": eng["wall_time_s"]},
-        ))  # fmt: skip
-        log(f"timing MujocoNao.step() alone ({settings.physics_calls} calls)")
-        phy = time_physics(settings.physics_calls)
-        rows.append(summarize(
-            "sim.physics_step", phy["step"].select(),
-            f"MujocoNao.step() with fixed targets (standing): {phy['substeps']} physics steps of "
-            f"{phy['physics_dt'] * 1e3:g} ms + forward + sensors = 10 ms of simulated time",
-        ))  # fmt: skip
-        rows.append(Row(
-            "sim.physics_realtime_factor", value=float(phy["realtime_factor"]),
-            calls=len(phy["step"]), notes="simulated time / wall time of robot.step() alone",
-        ))  # fmt: skip
-        sim_info = eng
+def _simulated_nao_rows(settings: BenchSettings, log) -> list[Row]:
+    """The closed loop on the simulated NAO: engine tick, real-time factors, physics step."""
+    from zmpwalk.bench.engine import time_engine_walk, time_physics
 
-    by_name = {r.name: r for r in rows}
-    report = {
-        "machine": {**machine_info(), "timer_floor_ns": timer_floor_ns()},
-        "versions": versions(),
-        "settings": {**asdict(settings), "skip_sim": bool(skip_sim),
-                     "command": "zmpwalk bench" + (" --quick" if settings.quick else "")
-                     + (" --skip-sim" if skip_sim else "")},  # fmt: skip
-        "scenario": run.description
-        + f"; the orientation window changes on {run.orientation_changes} ticks",
-        "control_period_us": CONTROL_PERIOD_US,
-        "duration_s": time.perf_counter() - t_start,
-        "results": [r.to_json() for r in rows],
-        "targets": evaluate_targets(by_name, sim_info is not None),
-    }
-    return report
+    log(f"walking {settings.engine_steps} steps with the engine on MujocoNao (ideal sensors)"
+        f", {settings.engine_walks} walks")
+    eng = time_engine_walk(settings.engine_steps, settings.engine_walks,
+                           max_ticks=settings.engine_max_ticks)  # fmt: skip
+    log(f"  {eng['stop']}")
+    walk_note = (
+        f"{eng['controller_name']} ({eng['solver']}), ideal sensors, {eng['walks']} walks of "
+        f"{settings.engine_steps} steps planned ({eng['planned_s']:.2f} s each): "
+        f"{eng['stop']}; {len(eng['tick'])} ticks timed (5 warm-up ticks per walk discarded)"
+    )
+    rows = [summarize("engine.tick", eng["tick"].select(),
+                      "tick_us of WalkEngine.tick (estimation, planning, control, swing, "
+                      "IK; without physics); " + walk_note)]  # fmt: skip
+    rows.append(summarize("engine.controller", eng["controller"].select(),
+                          "controller_us of the same ticks (the controller adapter's step)"))
+    rows.append(Row(
+        "sim.realtime_factor", value=float(eng["realtime_factor"]), calls=len(eng["loop"]),
+        notes=f"simulated time / wall time of the loop (engine tick + robot.step()): "
+        f"{eng['sim_time_s']:.2f} s in {eng['wall_time_s']:.3f} s; " + walk_note,
+        extra={"fell": "FELL" in eng["stop"], "stop": eng["stop"],
+               "sim_time_s": eng["sim_time_s"], "wall_time_s": eng["wall_time_s"]},
+    ))  # fmt: skip
+    log(f"timing MujocoNao.step() alone ({settings.physics_calls} calls)")
+    phy = time_physics(settings.physics_calls)
+    rows.append(summarize(
+        "sim.physics_step", phy["step"].select(),
+        f"MujocoNao.step() with fixed targets (standing): {phy['substeps']} physics steps of "
+        f"{phy['physics_dt'] * 1e3:g} ms + forward + sensors = 10 ms of simulated time",
+    ))  # fmt: skip
+    rows.append(Row(
+        "sim.physics_realtime_factor", value=float(phy["realtime_factor"]),
+        calls=len(phy["step"]), notes="simulated time / wall time of robot.step() alone",
+    ))  # fmt: skip
+    return rows
 
 
 def _target(text: str, measured: str, met: bool | None) -> dict:
@@ -302,6 +339,12 @@ def _target(text: str, measured: str, met: bool | None) -> dict:
 
 def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
     """The issue's targets against the measured rows (``met`` None: not measured in this run)."""
+    return (_exact_solver_targets(rows) + _penalty_solver_targets(rows)
+            + _conventional_targets(rows) + _fast_step_targets(rows)
+            + _simulated_nao_targets(rows, with_sim))
+
+
+def _exact_solver_targets(rows: dict[str, Row]) -> list[dict]:
     out = []
     ex_act = rows.get("lmpc_constrained.exact.active")
     dq_act = rows.get("qp.daqp.active")
@@ -318,6 +361,11 @@ def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
             f"{ex_act.p99_us:.0f} vs {dq_act.p99_us:.0f} us (bare daqp.solve)",
             ex_act.median_us <= dq_act.median_us and ex_act.p99_us <= dq_act.p99_us,
         ))  # fmt: skip
+    return out
+
+
+def _penalty_solver_targets(rows: dict[str, Row]) -> list[dict]:
+    out = []
     worst = [rows[n] for n in ("lmpc_constrained.penalty.hard_push",
                                "lmpc_constrained.penalty.infeasible") if n in rows]
     pen = rows.get("lmpc_constrained.penalty")
@@ -338,6 +386,12 @@ def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
             f"{pen.extra.get('gap_ticks')} active ticks)",
             pen.extra.get("gap_ticks", 0) > 0,
         ))  # fmt: skip
+    return out
+
+
+def _conventional_targets(rows: dict[str, Row]) -> list[dict]:
+    out = []
+    ex_act = rows.get("lmpc_constrained.exact.active")
     conv = [n for n in rows if n.startswith("conventional_mpc.") and n.endswith(".active")
             and ".straight" not in n]  # fmt: skip
     ex_all = rows.get("lmpc_constrained.exact")
@@ -375,6 +429,11 @@ def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
             f"({st_l.median_us:.0f} us){qp_only}",
             st_c.median_us / st_l.median_us >= 10.0,
         ))  # fmt: skip
+    return out
+
+
+def _fast_step_targets(rows: dict[str, Row]) -> list[dict]:
+    out = []
     few = [rows[n] for n in ("preview.step", "lmpc.step") if n in rows]
     if few:
         out.append(_target(
@@ -382,6 +441,11 @@ def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
             ", ".join(f"{r.name} median {r.median_us:.1f} us (p99 {r.p99_us:.1f})" for r in few),
             all(r.median_us <= FEW_US for r in few),
         ))  # fmt: skip
+    return out
+
+
+def _simulated_nao_targets(rows: dict[str, Row], with_sim: bool) -> list[dict]:
+    out = []
     if with_sim and "engine.tick" in rows:
         tick = rows["engine.tick"]
         out.append(_target(

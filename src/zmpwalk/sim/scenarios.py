@@ -309,11 +309,20 @@ def _summary(x: np.ndarray) -> str:
 
 
 def main() -> None:  # pragma: no cover - prints the documentation's numbers
-
-    from zmpwalk.control.constrained_lmpc import ConstrainedLaguerreMPC
-    from zmpwalk.control.lmpc import LaguerreMPC
-
+    """Print the numbers of the LMPC study (docs): every section below in turn."""
     model = CartTable()
+    _print_stability(model)
+    _print_tracking_vs_r(model)
+    _print_penalty_vs_exact()
+    _print_closed_loop_gap(model)
+    _print_constrained_vs_preview(model)
+    _print_matched_weights(model)
+
+
+def _print_stability(model: CartTable) -> None:  # pragma: no cover
+    """Spectral radius of the nominal closed loop and the smallest stable r."""
+    from zmpwalk.control.lmpc import closed_loop_spectral_radius
+
     print("== stability: spectral radius of the nominal closed loop (Np = 100)")
     rs = [1e-9, 1e-8, 1e-7, 3e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2]
     settings = [(15, 0.8), (15, 0.9), (30, 0.8), (10, 0.8), (15, 0.6), (100, 0.0), (5, 0.8)]
@@ -321,8 +330,6 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
         print(f"  n={key[0]:3d} alpha={key[1]:.1f}: " + " ".join(f"{v:.4f}" for v in vals))
     print("   r = " + " ".join(f"{r:g}" for r in rs))
     # smallest stable r for the paper's basis (bisection on log r)
-    from zmpwalk.control.lmpc import closed_loop_spectral_radius
-
     for n, a in [(15, 0.8), (15, 0.9), (30, 0.8)]:
         lo, hi = 1e-9, 1e-5
         for _ in range(40):
@@ -332,6 +339,11 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
             else:
                 lo = mid
         print(f"  n={n} alpha={a}: stable for r > {hi:.3g}")
+
+
+def _print_tracking_vs_r(model: CartTable) -> None:  # pragma: no cover
+    """Tracking of the unconstrained LMPC against r."""
+    from zmpwalk.control.lmpc import LaguerreMPC
 
     print("== tracking vs r (unconstrained LMPC, n=15, alpha=0.8, 8 straight steps)")
     ref = walking_reference()
@@ -347,6 +359,9 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
             f"{jerk[1]:.1f} m/s^3"
         )
 
+
+def _print_penalty_vs_exact() -> None:  # pragma: no cover
+    """The penalty method against the exact QP on the same QPs."""
     print("== penalty vs exact (same QPs along the exact controller's run)")
     t0 = time.perf_counter()
     res = penalty_vs_exact()
@@ -370,6 +385,11 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
     run = res["run"]
     print(f"  exact run realised max violation {np.max(run['realised_violation']) * 1e3:.3f} mm")
 
+
+def _print_closed_loop_gap(model: CartTable) -> None:  # pragma: no cover
+    """Exact and penalty controllers in closed loop on the gap scenario."""
+    from zmpwalk.control.constrained_lmpc import ConstrainedLaguerreMPC
+
     print("== closed loop: exact vs penalty controllers on the gap scenario")
     ref, pushes = gap_scenario()
     for solver in ("exact", "penalty"):
@@ -389,6 +409,11 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
             f"{np.mean(out['active']) * 100:.1f} %; {el / len(ref.zmp) * 1e6:.0f} us/tick; "
             f"{ctrl.stats}"
         )
+
+
+def _print_constrained_vs_preview(model: CartTable) -> None:  # pragma: no cover
+    """Constrained LMPC (defaults) against preview control on several scenarios."""
+    from zmpwalk.control.constrained_lmpc import ConstrainedLaguerreMPC
 
     print("== constrained LMPC (defaults) vs preview (qe=1, qx=0, r=1e-6)")
     for name, ref, pushes in [
@@ -415,6 +440,12 @@ def main() -> None:  # pragma: no cover - prints the documentation's numbers
                   f"{mx[1]:.1f} mm; max |jerk| {jerk[0]:.1f}, {jerk[1]:.1f}")
         st = ctrl.stats
         print(f"    (LMPC: {st.active_ticks} active ticks, {st.fallbacks} fallbacks)")
+
+
+def _print_matched_weights(model: CartTable) -> None:  # pragma: no cover
+    """Preview control and unconstrained LMPC at matched weights."""
+    from zmpwalk.control.lmpc import LaguerreMPC
+
     print("== preview and LMPC at matched weights (no disturbance, 8 straight steps)")
     ref = walking_reference()
     for r in (1e-6, 1e-5):

@@ -170,16 +170,21 @@ def _foot(body: ET.Element, side: str, cfg: RobotConfig) -> None:
 
 
 def build_mjcf(cfg: RobotConfig | None = None) -> str:
-    """The NAO's MJCF as a string, from ``nao_parameters.json`` and ``cfg``.
-
-    """
+    """The NAO's MJCF as a string, from ``nao_parameters.json`` and ``cfg``: the scene (options,
+    assets, light, ground), the kinematic tree of bodies, then the mimic joints, the position
+    servos and the IMU sensors."""
     cfg = RobotConfig() if cfg is None else cfg
     params = nao.load_parameters()
-    prims = {
-        k: v for k, v in params["suggested_collision_primitives"].items() if isinstance(v, dict)
-    }
-
     root = ET.Element("mujoco", model="nao_h25_v5")
+    world = _add_scene(root, cfg)
+    _add_robot(world, params, cfg)
+    _add_servos_and_sensors(root, cfg)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _add_scene(root: ET.Element, cfg: RobotConfig) -> ET.Element:
+    """Compiler, options, visual, assets and the world body with light and ground; returns the
+    world body."""
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
     ET.SubElement(
         root,
@@ -225,7 +230,14 @@ def build_mjcf(cfg: RobotConfig | None = None) -> str:
                     size=_fmt([half, half, h / 2]), pos=_fmt([x, y, h / 2]),
                     rgba=f"{shade:.3f} {shade:.3f} {shade + 0.05:.3f} 1", **attrs,
                 )
+    return world
 
+
+def _add_robot(world: ET.Element, params: dict, cfg: RobotConfig) -> None:
+    """The torso (free joint, IMU sites) and every link as a body with its hinge joint."""
+    prims = {
+        k: v for k, v in params["suggested_collision_primitives"].items() if isinstance(v, dict)
+    }
     links = params["links"]
     bodies: dict[str, ET.Element] = {}
     torso_link = links[0]
@@ -267,6 +279,9 @@ def build_mjcf(cfg: RobotConfig | None = None) -> str:
                 _foot(body, side, cfg)
         bodies[link["name"]] = body
 
+
+def _add_servos_and_sensors(root: ET.Element, cfg: RobotConfig) -> None:
+    """The mimic-joint equalities, one position servo per actuated joint, the IMU sensors."""
     equality = ET.SubElement(root, "equality")
     for slave, (master, mult, offset) in nao.MIMIC_JOINTS.items():
         ET.SubElement(
@@ -287,7 +302,6 @@ def build_mjcf(cfg: RobotConfig | None = None) -> str:
     ET.SubElement(sensor, "accelerometer", name="imu_acc", site="imu")
     ET.SubElement(sensor, "gyro", name="imu_gyro", site="imu_gyro")
     ET.SubElement(sensor, "framequat", name="imu_quat", objtype="site", objname="imu")
-    return ET.tostring(root, encoding="unicode")
 
 
 def load_model(cfg: RobotConfig | None = None) -> mujoco.MjModel:
