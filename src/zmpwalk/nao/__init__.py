@@ -4,7 +4,9 @@
   FSRs) from ``data/nao_parameters.json``, and the joint-index maps; the one place for them.
 - :mod:`zmpwalk.nao.interface`: :class:`Robot` (read sensors, command joints, step),
   :class:`SensorFrame`, :class:`GroundTruth` (simulators only).
-- :mod:`zmpwalk.nao.kinematics`: analytical leg FK/IK and the whole-body CoM (eq. 11).
+- :mod:`zmpwalk.nao.kinematics`: analytical leg FK/IK and the whole-body CoM (eq. 11), the
+  facade of :mod:`~zmpwalk.nao.leg_kinematics`, :mod:`~zmpwalk.nao.body_model` and
+  :mod:`~zmpwalk.nao.rotations` (the small 3x3 algebra they share).
 - :mod:`zmpwalk.nao.whole_body`: whole-body IK (torso placement on the commanded CoM, legs).
 - :mod:`zmpwalk.nao.odometry`: legged odometry (encoder CoM and FSR ZMP in the walk's frame).
 - :mod:`zmpwalk.nao.stabilizer`, :mod:`zmpwalk.nao.actuation`: the IMU ankle stabilizer and the
