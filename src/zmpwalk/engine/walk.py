@@ -24,7 +24,6 @@ The engine only wires the packages together; the maths lives in ``model``, ``con
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -36,7 +35,9 @@ from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.gait.footsteps import Footstep
 from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.gait.target import steps_to_target
+from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.model.cart_table import CartTable
+from zmpwalk.nao import description as nao
 from zmpwalk.nao import kinematics
 from zmpwalk.nao.actuation import ActuationCorrection
 from zmpwalk.nao.interface import Robot
@@ -63,14 +64,6 @@ LOG_COLUMNS = (
     "qp_status", "ik_clipped", "plan_left_x", "plan_left_y", "plan_right_x", "plan_right_y",
     "odom_x", "odom_y", "odom_yaw", "cmd_vx", "cmd_vy", "cmd_wz",
 )  # fmt: skip
-
-
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(rot[1, 0], rot[0, 0])
-
-
-def _mean_yaw(a: float, b: float) -> float:
-    return a + 0.5 * ((b - a + math.pi) % (2 * math.pi) - math.pi)
 
 
 def standing_posture(cfg: Config, base_posture: np.ndarray) -> np.ndarray:
@@ -110,6 +103,11 @@ class WalkEngine:
     """
 
     def __init__(self, cfg: Config, robot: Robot, base_posture: np.ndarray):
+        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
+            raise ValueError(
+                f"the robot runs every {robot.control_dt!r} s but model.ts = {cfg.model.ts!r} s: "
+                "set model.ts (and robot.control_dt) to the robot's control period"
+            )
         self.cfg = cfg
         self.robot = robot
         eng = cfg.engine
@@ -174,8 +172,7 @@ class WalkEngine:
         """Torso pose in the world: orientation from the IMU, position from the support foot's
         pose (the odometry's when the plan is anchored on it, else the plan's) and the support
         leg's encoder kinematics (legged odometry)."""
-        idx = self.ik._left if support.side == "left" else self.ik._right
-        foot_in_torso = kinematics.leg_fk(support.side, frame.q[idx])
+        foot_in_torso = kinematics.leg_fk(support.side, frame.q[nao.LEG_INDEX[support.side]])
         rot = frame.imu_rot
         foot_world = support.matrix()
         if self._anchor and self.odometry.side == support.side:  # where odometry has the foot
@@ -189,10 +186,7 @@ class WalkEngine:
         if self.actuation.gamma == 0.0:
             return None
         measured = {
-            side: kinematics.leg_fk(
-                side, frame.q[self.ik._left if side == "left" else self.ik._right]
-            )
-            for side in ("left", "right")
+            side: kinematics.leg_fk(side, frame.q[nao.LEG_INDEX[side]]) for side in nao.SIDES
         }
 
         def correct(side: str, target: np.ndarray) -> np.ndarray:
@@ -236,7 +230,7 @@ class WalkEngine:
         """Walk to the torso pose (x, y, theta) [m, m, rad] of the start frame and stop there
         (omnidirectional, within the gait's limits). Returns the walk's step count."""
         values = tuple(float(v) for v in (x, y, theta))
-        if not all(math.isfinite(v) for v in values):
+        if not all(np.isfinite(values)):
             raise ValueError(f"target must be finite (x, y, theta), got {(x, y, theta)!r}")
         stance = compose_pose(values, invert_pose(self.torso_in_stance))
         nominal = self.planner.nominal_planner._steps
@@ -260,8 +254,8 @@ class WalkEngine:
         if self.target is not None:
             return self.target
         left, right = self.planner.nominal.final_stance
-        dth = math.remainder(right.theta - left.theta, 2 * math.pi)
-        centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y), left.theta + 0.5 * dth)
+        centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y),
+                  mean_angle(left.theta, right.theta))  # fmt: skip
         return tuple(float(v) for v in compose_pose(centre, self.torso_in_stance))
 
     def tick(self) -> dict:
@@ -314,7 +308,7 @@ class WalkEngine:
         soles = fs_next.sole_matrices()
         t_left, t_right = soles["left"], soles["right"]
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
-        yaw = _mean_yaw(_yaw(t_left), _yaw(t_right))
+        yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
         swing, measured_torso = None, None
         if (

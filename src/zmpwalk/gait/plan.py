@@ -22,8 +22,6 @@ ZMP in a sole is the sole centre shifted by ``zmp_offset_x`` forward and ``zmp_o
 from __future__ import annotations
 
 import dataclasses
-import enum
-import functools
 import math
 from collections.abc import Sequence
 
@@ -37,9 +35,10 @@ from zmpwalk.gait.footsteps import (
     correct_step,
     next_footstep,
     other_side,
-    sole_corners,
 )
 from zmpwalk.gait.swing import SwingTrajectory
+from zmpwalk.gait.timeline import Phase, PhaseTiming, phase_codes, sample_layout
+from zmpwalk.geometry import convex_hull, wrap_angle
 
 __all__ = [
     "Phase",
@@ -49,66 +48,10 @@ __all__ = [
     "FootState",
     "WalkPlan",
     "plan_walk",
+    "build_steps",
     "FootstepPlanner",
     "standing_stance",
 ]
-
-
-class Phase(enum.IntEnum):
-    """Contact phase of a sample."""
-
-    DOUBLE = 0
-    LEFT_SUPPORT = 1
-    RIGHT_SUPPORT = 2
-
-
-def _ticks(name: str, seconds: float, ts: float, minimum: int) -> int:
-    n = round(seconds / ts)
-    if abs(n * ts - seconds) > 1e-9 * max(1.0, seconds):
-        raise ValueError(f"{name} = {seconds!r} s must be a whole number of ticks of ts = {ts!r} s")
-    if n < minimum:
-        raise ValueError(f"{name} = {seconds!r} s must last at least {minimum} tick(s) of {ts!r} s")
-    return int(n)
-
-
-@dataclasses.dataclass(frozen=True)
-class PhaseTiming:
-    """Phase durations in ticks."""
-
-    ts: float
-    initial_stand: int
-    initial_shift: int
-    single: int
-    double: int
-    final_shift: int
-    final_stand: int
-
-    @classmethod
-    def from_config(cls, cfg: GaitConfig, ts: float) -> PhaseTiming:
-        """Durations of ``cfg`` in ticks of ``ts`` (each must be a whole number of ticks)."""
-        if isinstance(ts, bool) or not isinstance(ts, (int, float)) or not math.isfinite(ts):
-            raise ValueError(f"ts must be a finite number, got {ts!r}")
-        if ts <= 0:
-            raise ValueError(f"ts must be > 0, got {ts!r}")
-        ts = float(ts)
-        return cls(
-            ts=ts,
-            initial_stand=_ticks("initial_stand_s", cfg.initial_stand_s, ts, 0),
-            initial_shift=_ticks("initial_shift_s", cfg.initial_shift_s, ts, 1),
-            single=_ticks("single_support_s", cfg.single_support_s, ts, 1),
-            double=_ticks("double_support_s", cfg.double_support_s, ts, 1),
-            final_shift=_ticks("final_shift_s", cfg.final_shift_s, ts, 1),
-            final_stand=_ticks("final_stand_s", cfg.final_stand_s, ts, 0),
-        )
-
-    def ss_begin(self, step_index: int) -> int:
-        """First tick of the single support of step ``step_index``."""
-        return self.initial_stand + self.initial_shift + step_index * (self.single + self.double)
-
-    def n_samples(self, n_steps: int) -> int:
-        """Length of a plan of ``n_steps`` steps."""
-        last = self.ss_begin(n_steps - 1) + self.single
-        return last + self.final_shift + self.final_stand
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,10 +67,6 @@ class Step:
     ss_begin: int
     ss_end: int
     clipped: tuple[str, ...] = ()
-
-    @property
-    def support_side(self) -> str:
-        return self.support.side
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,87 +148,9 @@ def _mid_zmp(left: Footstep, right: Footstep, cfg: GaitConfig) -> tuple[float, f
     return (0.5 * (ax + bx), 0.5 * (ay + by))
 
 
-@dataclasses.dataclass(frozen=True)
-class _Layout:
-    """Sample-to-segment map of a plan (depends only on the timing and the step count)."""
-
-    segment: np.ndarray  # segment index per sample
-    weight: np.ndarray  # interpolation weight per sample (1 in hold segments)
-    step_of: np.ndarray  # step in progress / next step per sample (-1: none left)
-    support_step: np.ndarray  # step whose single support a sample is in (-1: double support)
-    times: np.ndarray
-
-
-@functools.lru_cache(maxsize=32)
-def _layout(timing: PhaseTiming, n_steps: int, smooth: bool) -> _Layout:
-    """Segments: stand, shift, then per step (single support, double support), final stand.
-
-    The last step's double support is the final shift. Blend weights are ``(i + 1) / n`` for
-    sample ``i`` of an ``n``-sample double support (smoothstep of it if ``smooth``).
-    """
-    tm = timing
-    lengths = [tm.initial_stand, tm.initial_shift]
-    blend = [False, True]
-    step_of = [0, 0]
-    for j in range(n_steps):
-        lengths += [tm.single, tm.double if j + 1 < n_steps else tm.final_shift]
-        blend += [False, True]
-        step_of += [j, j + 1 if j + 1 < n_steps else -1]
-    lengths.append(tm.final_stand)
-    blend.append(False)
-    step_of.append(-1)
-    lengths_a = np.array(lengths)
-    segment = np.repeat(np.arange(len(lengths)), lengths_a)
-    starts = np.cumsum(lengths_a) - lengths_a
-    local = np.arange(segment.size) - starts[segment]
-    weight = (local + 1) / np.maximum(lengths_a[segment], 1)
-    if smooth:
-        weight = weight * weight * (3.0 - 2.0 * weight)
-    weight = np.where(np.array(blend)[segment], weight, 1.0)
-    single = (segment >= 2) & (segment % 2 == 0) & (segment < 2 + 2 * n_steps)
-    support_step = np.where(single, (segment - 2) // 2, -1)
-    arrays = [segment, weight, np.array(step_of, dtype=np.int32)[segment], support_step,
-              np.arange(segment.size) * tm.ts]  # fmt: skip
-    for arr in arrays:
-        arr.flags.writeable = False
-    return _Layout(*arrays)
-
-
-def _phase_codes(layout: _Layout, steps: Sequence[Step]) -> np.ndarray:
-    codes = np.array(
-        [
-            int(Phase.LEFT_SUPPORT if s.support.side == "left" else Phase.RIGHT_SUPPORT)
-            for s in steps
-        ]
-        + [int(Phase.DOUBLE)],
-        dtype=np.int8,
-    )
-    return codes[layout.support_step]  # index -1 picks the DOUBLE code
-
-
 def _mid_pose(a: Footstep, b: Footstep) -> tuple[float, float, float]:
-    dth = (b.theta - a.theta + math.pi) % (2 * math.pi) - math.pi
+    dth = wrap_angle(b.theta - a.theta)
     return (0.5 * (a.x + b.x), 0.5 * (a.y + b.y), a.theta + 0.5 * dth)
-
-
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (monotone chain), counter-clockwise, no repeated end point."""
-    pts = sorted(map(tuple, np.asarray(points, dtype=float)))
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 class WalkPlan:
@@ -329,7 +190,7 @@ class WalkPlan:
     # ---------------------------------------------------------------- construction of arrays
     def _fill(self) -> None:
         cfg, n = self.cfg, self.n_samples
-        layout = _layout(self.timing, len(self.steps), cfg.zmp_transition == "smooth")
+        layout = sample_layout(self.timing, len(self.steps), cfg.zmp_transition == "smooth")
         # per segment: start and end values of (zmp_x, zmp_y, center_x, center_y, theta)
         left0, right0 = self.start_stance
         last = self.steps[-1]
@@ -338,8 +199,8 @@ class WalkPlan:
         mid1 = _mid_pose(left1, right1)
         # keep the stance yaws continuous with the first and last supports' (unwrapped) yaws
         first = self.steps[0].support
-        mid0 = (mid0[0], mid0[1], first.theta + _wrapped(mid0[2] - first.theta))
-        mid1 = (mid1[0], mid1[1], last.support.theta + _wrapped(mid1[2] - last.support.theta))
+        mid0 = (mid0[0], mid0[1], first.theta + wrap_angle(mid0[2] - first.theta))
+        mid1 = (mid1[0], mid1[1], last.support.theta + wrap_angle(mid1[2] - last.support.theta))
         stand0 = (*_mid_zmp(left0, right0, cfg), *mid0)
         stand1 = (*_mid_zmp(left1, right1, cfg), *mid1)
         supports = [(*_zmp_point(st.support, cfg), st.support.x, st.support.y, st.support.theta)
@@ -358,7 +219,7 @@ class WalkPlan:
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": _phase_codes(layout, self.steps),
+            "phase": phase_codes(layout, self.steps),
         }  # fmt: skip
         for name, arr in arrays.items():
             if arr.shape != (n,) or not np.all(np.isfinite(arr)):
@@ -366,7 +227,7 @@ class WalkPlan:
             arr = np.ascontiguousarray(arr)
             arr.flags.writeable = False
             setattr(self, name, arr)
-        self._step_of = layout.step_of
+        self.step_of = layout.step_of
         self.times = layout.times
         self._tail = {name: getattr(self, name)[-1] for name in arrays}
         self._names = tuple(arrays)
@@ -391,7 +252,7 @@ class WalkPlan:
         """The whole plan as one window."""
         return self.window(0, self.n_samples, extend=False)
 
-    def _check_tick(self, k: int) -> int:
+    def check_tick(self, k: int) -> int:
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
             raise ValueError(f"k must be an integer tick, got {k!r}")
         if not 0 <= k < self.n_samples:
@@ -405,7 +266,7 @@ class WalkPlan:
         horizon at the end of a walk); with ``extend=False`` a window reaching past the end is a
         ``ValueError``. A start ``k`` outside the plan is always a ``ValueError``.
         """
-        k = self._check_tick(k)
+        k = self.check_tick(k)
         if isinstance(length, bool) or not isinstance(length, (int, np.integer)) or length < 1:
             raise ValueError(f"length must be an integer >= 1, got {length!r}")
         end = k + int(length)
@@ -467,7 +328,7 @@ class WalkPlan:
             if last.target.side == "left"
             else (last.support, last.target)
         )
-        layout = _layout(self.timing, len(steps), self.cfg.zmp_transition == "smooth")
+        layout = sample_layout(self.timing, len(steps), self.cfg.zmp_transition == "smooth")
         seg = 3 + 2 * j  # the double support after step j
         ramp = np.where(
             layout.segment > seg, 1.0, np.where(layout.segment == seg, layout.weight, 0.0)
@@ -492,15 +353,10 @@ class WalkPlan:
             self._trajectories[step_index] = traj
         return traj
 
-    def step_at(self, k: int) -> Step | None:
-        """The step in progress at tick ``k`` (in double support: the next step, or None)."""
-        j = int(self._step_of[self._check_tick(k)])
-        return None if j < 0 else self.steps[j]
-
     def foot_state(self, k: int) -> FootState:
         """Contact state at tick ``k`` (see :class:`FootState`)."""
-        k = self._check_tick(k)
-        j = int(self._step_of[k])
+        k = self.check_tick(k)
+        j = int(self.step_of[k])
         code = Phase(int(self.phase[k]))
         if j < 0:
             left, right = self.final_stance
@@ -526,10 +382,9 @@ class WalkPlan:
     def support_polygon(self, k: int) -> np.ndarray:
         """(n, 2) counter-clockwise vertices of the support polygon at tick ``k``."""
         corners = [
-            sole_corners(f, self.cfg.sole_length, self.cfg.sole_width)
-            for f in self.feet_on_ground(k)
+            f.corners(self.cfg.sole_length, self.cfg.sole_width) for f in self.feet_on_ground(k)
         ]
-        return _hull(np.vstack(corners))
+        return convex_hull(np.vstack(corners))
 
     def foot_poses(
         self, k: int, method: str | None = None, height: float | None = None
@@ -549,10 +404,6 @@ class WalkPlan:
                 )  # fmt: skip
             out[fs.swing_side] = traj.pose(fs.swing_phase)
         return out
-
-
-def _wrapped(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _check_stance(start) -> tuple[Footstep, Footstep]:
@@ -581,7 +432,7 @@ def _first_swing_side(command: Sequence[float]) -> str:
     return "left"
 
 
-def _build_steps(
+def build_steps(
     cfg: GaitConfig,
     timing: PhaseTiming,
     start: tuple[Footstep, Footstep],
@@ -589,7 +440,9 @@ def _build_steps(
     corrections: dict[int, tuple[float, float, float]],
     kept: Sequence[Step] = (),
 ) -> list[Step]:
-    """Steps ``len(kept) ..`` from the state the kept steps leave (pure function)."""
+    """The steps of a walk (pure function): ``commands[j]`` per step, ``corrections[j] =
+    (ex, ey, kp)`` the step correction of step ``j`` (eq. 36); steps ``len(kept) ..`` are planned
+    from the state the ``kept`` steps leave."""
     steps = list(kept)
     if steps:
         feet = {steps[-1].target.side: steps[-1].target, steps[-1].support.side: steps[-1].support}
@@ -657,7 +510,7 @@ class FootstepPlanner:
         self._clips = [clip]
         self._commands = [clip.applied] * (self.n_steps - 1) + [(0.0, 0.0, 0.0)]
         self._corrections: dict[int, tuple[float, float, float]] = {}
-        self._steps = _build_steps(self.cfg, self.timing, self.start, self._commands, {})
+        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {})
         self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
 
     @property
@@ -665,7 +518,7 @@ class FootstepPlanner:
         return self._plan
 
     def _replan(self, first: int) -> None:
-        self._steps = _build_steps(
+        self._steps = build_steps(
             self.cfg,
             self.timing,
             self.start,
@@ -710,10 +563,10 @@ class FootstepPlanner:
         """
         kp = self.cfg.step_correction_gain if kp is None else kp
         plan = self._plan
-        k = plan._check_tick(k)
+        k = plan.check_tick(k)
         if plan.phase[k] == Phase.DOUBLE:
             return None
-        j = int(plan._step_of[k])
+        j = int(plan.step_of[k])
         if len(zmp_error_xy) != 2:
             raise ValueError(f"zmp_error_xy must hold 2 values (x, y), got {len(zmp_error_xy)}")
         ex, ey = zmp_error_xy

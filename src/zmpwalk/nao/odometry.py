@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from zmpwalk.geometry import yaw_of
 from zmpwalk.nao.interface import SensorFrame
 
 __all__ = [
@@ -53,9 +54,7 @@ def encoder_com_level(frame: SensorFrame, com_in_torso: np.ndarray) -> np.ndarra
 # --------------------------------------------------------------------------------------------
 # planar poses (x, y, yaw) and the encoder odometry chained over the steps
 # --------------------------------------------------------------------------------------------
-def planar_yaw(rot: np.ndarray) -> float:
-    """Yaw [rad] of a 3x3 rotation (heading of its x axis in the ground plane)."""
-    return math.atan2(rot[1, 0], rot[0, 0])
+planar_yaw = yaw_of  # heading of a rotation's x axis in the ground plane [rad]
 
 
 def compose_pose(a, b) -> np.ndarray:
