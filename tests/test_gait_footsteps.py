@@ -81,7 +81,8 @@ def test_command_beyond_the_limits_is_clipped_and_reported():
     for s in plan.steps:
         assert_reachable(s.support, s.target)
     back = clip_command(-1.0, 0.0, 0.0, CFG)
-    assert back.applied[0] == pytest.approx(-CFG.max_step_x_backward / CFG.step_period_s)
+    step_limit = CFG.max_step_x_backward / CFG.step_period_s  # and the envelope's speed cap
+    assert back.applied[0] == pytest.approx(-min(step_limit, CFG.max_speed_x_backward))
 
 
 @pytest.mark.parametrize("bad", [(math.nan, 0, 0), (0, math.inf, 0), (0, 0, -math.inf)])

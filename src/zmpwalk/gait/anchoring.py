@@ -30,7 +30,7 @@ from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.envelope import envelope_clip
 from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
-from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, _build_steps
+from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps
 
 __all__ = [
     "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",
@@ -122,7 +122,7 @@ class _NominalPlanner(FootstepPlanner):
     :class:`WalkPlan` only when asked for (the walk itself runs on the anchored plan)."""
 
     def _replan(self, first: int) -> None:
-        self._steps = _build_steps(
+        self._steps = build_steps(
             self.cfg, self.timing, self.start, self._commands, self._corrections,
             self._steps[:first],
         )  # fmt: skip
