@@ -77,7 +77,8 @@ def _log(path: Path) -> dict:
 def run_case(name: str, seed: int, root: Path) -> dict:
     engine, kind = CASES[name]
     cfg = _config(engine, seed)
-    out = root / f"{name.replace(' ', '_').replace(',', '').replace(':', '')}-seed{seed}"
+    slug = "".join(c if c.isalnum() or c in ".-" else "_" for c in name)
+    out = root / f"{slug}-seed{seed}"
     kwargs: dict = {}
     if kind == "target":
         kwargs["target"] = TARGET

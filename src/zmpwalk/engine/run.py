@@ -349,9 +349,10 @@ def _steer(engine, commands, out_of_time: bool, stream) -> None:
 
 def _poses(engine, columns: dict, start_frame) -> dict:
     torso = np.column_stack([columns["torso_x"], columns["torso_y"], columns["torso_yaw"]])
-    odometry = (columns["odom_x"][-1], columns["odom_y"][-1], columns["odom_yaw"][-1])
     if len(torso) == 0:
         odometry = (math.nan, math.nan, math.nan)
+    else:
+        odometry = (columns["odom_x"][-1], columns["odom_y"][-1], columns["odom_yaw"][-1])
     return walk_metrics.pose_metrics(torso, engine.commanded_pose(), odometry, start_frame)
 
 

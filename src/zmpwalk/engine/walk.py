@@ -66,6 +66,12 @@ LOG_COLUMNS = (
 )  # fmt: skip
 
 
+def _step_at(plan, k: int):
+    """The step in progress at tick ``k`` (in double support: the next one; None after the last)."""
+    j = int(plan.step_of[k])
+    return None if j < 0 else plan.steps[j]
+
+
 def standing_posture(cfg: Config, base_posture: np.ndarray) -> np.ndarray:
     """Joint angles of the start stance with the CoM at ``com_height`` above the reference ZMP.
 
@@ -202,10 +208,10 @@ class WalkEngine:
         plan = self.plan
         if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0:
             return
-        step = plan.step_at(k)
-        pose = self.odometry.switch_support(frame, step.support_side)
+        step = _step_at(plan, k)
+        pose = self.odometry.switch_support(frame, step.support.side)
         if self._anchor:
-            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), step.support_side)
+            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), step.support.side)
             self.planner.anchor(k, measured)
 
     def set_command(self, vx: float, vy: float, wz: float):
@@ -238,7 +244,7 @@ class WalkEngine:
         if first >= len(nominal):
             raise ValueError("the walk is closing its last step; a target can no longer be set")
         st = nominal[first]
-        feet = {st.support_side: st.support, st.swing_side: st.start}
+        feet = {st.support.side: st.support, st.swing_side: st.start}
         commands = steps_to_target(
             (feet["left"], feet["right"]), stance, self.cfg.gait,
             first_swing=st.swing_side if first > 0 else None,
@@ -331,7 +337,7 @@ class WalkEngine:
         self.k += 1
         info = self.controller.info()
         bias = self.estimator.bias
-        step = plan.step_at(k)
+        step = _step_at(plan, k)
         command = (0.0, 0.0, 0.0) if step is None else step.command
         return {
             "t": k * self.model.ts, "phase": int(fs.phase),

@@ -68,8 +68,9 @@ def anchored_steps(
 
     The first rebuilt step starts from ``support`` (the pose of its support foot as measured, or
     as the kept steps left it); its target is the nominal target moved rigidly with the support
-    and then pulled back toward the nominal pose (``cfg.path_gain``, bounded), kept reachable;
-    the later steps follow that target rigidly.
+    and then pulled back toward the nominal pose (``cfg.path_gain``, bounded; the closing step's
+    yaw is not pulled, so the walk ends on parallel feet), kept reachable; the later steps
+    follow that target rigidly.
     """
     first = len(kept)
     steps = list(kept)
@@ -85,9 +86,10 @@ def anchored_steps(
     else:
         swing_start = start[0] if nom.swing_side == "left" else start[1]
     moved = transform_footstep(nom.target, nom.support, support)
-    pulled = blend_footstep(
-        moved, nom.target, cfg.path_gain, cfg.path_max_shift_m, cfg.path_max_turn_rad
-    )
+    # the closing step keeps the feet parallel (a standing stance): no pull on its yaw
+    closing = first == len(nominal) - 1
+    max_turn = 0.0 if closing else cfg.path_max_turn_rad
+    pulled = blend_footstep(moved, nom.target, cfg.path_gain, cfg.path_max_shift_m, max_turn)
     target, reasons = clip_to_reachable(support, pulled, cfg)
     steps.append(
         Step(nom.index, nom.swing_side, support, swing_start, target, nom.command, nom.ss_begin,
