@@ -24,6 +24,7 @@ The engine only wires the packages together; the maths lives in ``model``, ``con
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -141,7 +142,7 @@ class WalkEngine:
         self.odometry = LeggedOdometry(
             first.side, (first.x, first.y, first.theta), heading=eng.odometry_heading
         )
-        self._anchor = eng.anchor_on_odometry
+        self._anchor = eng.anchor_on_odometry and cfg.gait.anchored
         left, right = self.planner.start
         centre = (
             0.5 * (left.x + right.x), 0.5 * (left.y + right.y), 0.5 * (left.theta + right.theta)
@@ -149,6 +150,7 @@ class WalkEngine:
         self.torso_in_stance = relative_pose(centre, self.odometry.torso(frame))
         self.target: tuple[float, float, float] | None = None
         self.messages: list[str] = []  # clip warnings of commands given while walking
+        self.rejected_anchors = 0  # touchdowns measured too far from the plan to be trusted
         self.open_ended = False  # a rolling horizon of steps (commands arriving while walking)
         off = level_to_world_offset(frame, self._planned(fs), ("left", "right"))
         com0 = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
@@ -210,8 +212,17 @@ class WalkEngine:
             return
         step = _step_at(plan, k)
         pose = self.odometry.switch_support(frame, step.support.side)
+        planned = step.support
+        gait = self.cfg.gait
+        if (
+            math.hypot(pose[0] - planned.x, pose[1] - planned.y) > gait.anchor_gate_m
+            or abs(pose[2] - planned.theta) > gait.anchor_gate_rad
+        ):  # not a foot on the ground (a late touchdown): assume it landed as planned
+            self.odometry.pose = np.array([planned.x, planned.y, planned.theta])
+            self.rejected_anchors += 1
+            return
         if self._anchor:
-            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), step.support.side)
+            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), planned.side)
             self.planner.anchor(k, measured)
 
     def set_command(self, vx: float, vy: float, wz: float):

@@ -105,6 +105,23 @@ class GaitConfig:
         "support: (forward, lateral, yaw); 0 keeps the plan's pose on that axis (lateral 1 made "
         "sideways walks track 52 mm RMS instead of 23, docs/walking.md)",
     )  # fmt: skip
+    anchored: bool = param(
+        True,
+        doc="walks with this timing re-anchor the plan on odometry (engine.anchor_on_odometry)",
+    )
+    fast_anchored: bool = param(
+        False,
+        doc="the fast gait re-anchors too (off: at 0.30 m/s its 0.04 s double support ends "
+        "before the landing foot is down and anchored walks fell 3/3; docs/walking.md)",
+    )
+    anchor_gate_m: float = param(
+        0.03, gt=0.0, le=0.5,
+        doc="a measured support foot farther than this from the plan is not trusted (a foot "
+        "not yet down at the change of support): the plan keeps it and odometry assumes it [m]",
+    )  # fmt: skip
+    anchor_gate_rad: float = param(
+        0.15, gt=0.0, le=1.0, doc="the same gate on the support foot's yaw [rad]"
+    )
     path_gain: float = param(
         1.0, ge=0.0, le=1.0,
         doc="pull of each new step's target back toward the commanded (nominal) footstep, after "

@@ -31,6 +31,7 @@ def fast_gait(cfg: GaitConfig) -> GaitConfig:
         double_support_s=cfg.fast_double_support_s,
         max_feet_separation=max(cfg.fast_max_feet_separation, cfg.feet_separation),
         max_step_theta=cfg.fast_max_step_theta,
+        anchored=cfg.fast_anchored,
     )
 
 
