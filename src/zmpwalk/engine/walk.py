@@ -211,19 +211,30 @@ class WalkEngine:
         if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0:
             return
         step = _step_at(plan, k)
+        base, switches = self.odometry.pose, self.odometry.switches
         pose = self.odometry.switch_support(frame, step.support.side)
         planned = step.support
-        gait = self.cfg.gait
-        if (
-            math.hypot(pose[0] - planned.x, pose[1] - planned.y) > gait.anchor_gate_m
-            or abs(pose[2] - planned.theta) > gait.anchor_gate_rad
-        ):  # not a foot on the ground (a late touchdown): assume it landed as planned
-            self.odometry.pose = np.array([planned.x, planned.y, planned.theta])
-            self.rejected_anchors += 1
+        if not self._anchor:
             return
-        if self._anchor:
-            measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), planned.side)
-            self.planner.anchor(k, measured)
+        if self.odometry.switches == switches:  # the first step: the base did not change
+            self.planner.anchor(k, planned)
+            return
+        # the measured step vs the planned one (the plan's previous support is the old base's)
+        gait = self.cfg.gait
+        before = plan.steps[step.index - 1].support
+        meas = relative_pose(base, pose)
+        want = relative_pose(
+            (before.x, before.y, before.theta), (planned.x, planned.y, planned.theta)
+        )
+        if (
+            math.hypot(meas[0] - want[0], meas[1] - want[1]) > gait.anchor_gate_m
+            or abs(meas[2] - want[2]) > gait.anchor_gate_rad
+        ):  # not a foot on the ground (a late touchdown): assume it landed as planned
+            self.odometry.pose = compose_pose(base, want)
+            self.rejected_anchors += 1
+            pose = self.odometry.pose
+        measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), planned.side)
+        self.planner.anchor(k, measured)
 
     def set_command(self, vx: float, vy: float, wz: float):
         """New walk command [m/s, m/s, rad/s] for the steps not yet started.
