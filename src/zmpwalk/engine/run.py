@@ -170,8 +170,11 @@ def run_walk(
         raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
     from zmpwalk.engine.walk import WalkEngine, standing_posture
     from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
+    from zmpwalk.sim.mujoco.robot import MujocoNao, has_display
 
+    if viewer and not has_display():
+        print("zmpwalk: no display for the viewer, running headless", file=stream)
+        viewer = False
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:
         print(f"warning: {message}", file=stream)

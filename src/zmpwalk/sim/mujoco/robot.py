@@ -51,6 +51,11 @@ SIDES = ("left", "right")
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
+def has_display() -> bool:
+    """Whether a display exists for the interactive viewer (X11 or Wayland)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class MujocoNao(Robot):
     """Simulated NAO behind the :class:`Robot` interface (plus simulation-only ground truth).
 
@@ -347,7 +352,7 @@ class MujocoNao(Robot):
         """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened.
 
         ``key_callback(keycode)`` receives the viewer's key presses (GLFW key codes)."""
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        if not has_display():
             print("zmpwalk: no display for the viewer, running headless", file=sys.stderr)
             return False
         import mujoco.viewer
