@@ -150,6 +150,9 @@ def summarize(name: str, runs: list[dict]) -> dict:
         "odometry_error_pct_max": None if not disp or disp < 0.05 else
         100 * worst("odometry_error_m") / disp,
         "odometry_yaw_error_deg_max": math.degrees(worst("odometry_yaw_error_rad")),
+        "odometry_error_pct_of_path_max": float(np.max(
+            [100 * r["odometry_error_m"] / r["walked_m"] for r in runs if r.get("walked_m")]
+        )),
         "commanded_displacement_m": disp,
     }  # fmt: skip
     if any("mean_speed_error_mps" in r for r in runs):
@@ -166,13 +169,15 @@ def _fmt(v, f=".3f"):
 def table(rows: list[dict]) -> str:
     lines = [
         "| case | fallen | steps | mean speed [m/s] | pose error max [mm] (% of commanded) | "
-        "yaw error max [deg] | odometry error max [mm] (%) | odometry yaw max [deg] |",
+        "yaw error max [deg] | odometry error max [mm] (% of commanded; % of torso path) | "
+        "odometry yaw max [deg] |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         pct = "" if r["pose_error_pct_max"] is None else f" ({r['pose_error_pct_max']:.1f} %)"
         opct = r["odometry_error_pct_max"]
-        opct = "" if opct is None else f" ({opct:.1f} %)"
+        opct = f" ({'-' if opct is None else f'{opct:.1f} %'}; "
+        opct += f"{r['odometry_error_pct_of_path_max']:.1f} %)"
         lines.append(
             f"| {r['case']} | {r['fallen']}/{r['seeds']} | {_fmt(r['steps'], '.1f')} | "
             f"{_fmt(r['mean_speed_mps'])} | {_fmt(r['pose_error_m_max'] * 1e3, '.1f')}{pct} | "
@@ -195,7 +200,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--only", nargs="+", help="case names (substring match)")
     ap.add_argument("--json", default=str(Path(__file__).with_name("commands.json")))
+    ap.add_argument(
+        "--summarize", action="store_true",
+        help="only rebuild the summary and the table from the runs already in --json",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    if args.summarize:
+        data = json.loads(Path(args.json).read_text())
+        results = [summarize(name, recs) for name, recs in data["runs"].items()]
+        data["summary"] = results
+        Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
+        print(table(results))
+        return 0
     root = Path("runs/commands")
     names = [n for n in CASES if not args.only or any(o in n for o in args.only)]
     results, runs = [], {}
