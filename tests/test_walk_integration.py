@@ -105,11 +105,14 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
 ):
     """The issue's ablation on the robot: the same 10-step walk (same sensor seed) with the
     FSR-delay filter and the bias state switched off tracks the reference worse (measured:
-    y RMSE +22-24 %, x +9-10 %)."""
+    y RMSE +22-24 %, x +9-10 %). On the open-loop plan, where it was measured: with the plan
+    re-anchored on the measured feet (the default since issue 13) the constrained LMPC's y
+    tracking no longer gains from them (docs/walking.md, "Walking where it is sent")."""
     rmse = {}
     for name, est in (("full", {}), ("off", {"delay_filter": False, "bias_state": False})):
         data = config_to_mapping(Config())
         data["engine"].update(controller=controller, speed=0.14, steps=10)
+        data["engine"]["anchor_on_odometry"] = False
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
         assert not m["fell"]

@@ -301,10 +301,10 @@ class WalkEngine:
         window = plan.window(k, self.window_length)
         # --- measurements in the world frame (legged odometry)
         com_level = encoder_com_level(frame, self.body.com(frame.q))[:2]
-        if self._anchor:
+        if self._anchor and self.cfg.engine.measure_from == "odometry":
             com_enc = self.odometry.to_world(frame, com_level)
             zmp_meas = self.odometry.to_world(frame, frame.zmp[:2])
-        else:  # the feet in contact assumed where the open-loop plan put them
+        else:  # the feet in contact where the (anchored or open-loop) plan has them
             contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
             off = level_to_world_offset(frame, self._planned(fs), contact)
             com_enc = com_level + off
