@@ -142,12 +142,12 @@ def summarize(name: str, runs: list[dict]) -> dict:
         "steps": mean("steps_completed"),
         "mean_speed_mps": mean("mean_speed_mps"),
         "pose_error_m_max": worst("pose_error_m"),
-        "pose_error_pct_max": None if not disp or disp < 0.05 else
+        "pose_error_pct_max": None if not disp or disp < 0.2 else
         100 * worst("pose_error_m") / disp,
         "yaw_error_deg_max": None if worst("yaw_error_rad") is None else
         math.degrees(worst("yaw_error_rad")),
         "odometry_error_m_max": worst("odometry_error_m"),
-        "odometry_error_pct_max": None if not disp or disp < 0.05 else
+        "odometry_error_pct_max": None if not disp or disp < 0.2 else
         100 * worst("odometry_error_m") / disp,
         "odometry_yaw_error_deg_max": math.degrees(worst("odometry_yaw_error_rad")),
         "odometry_error_pct_of_path_max": float(np.max(
@@ -155,6 +155,19 @@ def summarize(name: str, runs: list[dict]) -> dict:
         )),
         "commanded_displacement_m": disp,
     }  # fmt: skip
+    engine = CASES.get(name, ({}, ""))[0]
+    axis = next((i for i, key in enumerate(("speed", "lateral", "turn")) if engine.get(key)), None)
+    if axis is not None:  # the speed achieved: the command scaled by true / commanded travel
+        cmd = engine[("speed", "lateral", "turn")[axis]]
+        def travel(r):  # the true yaw unwrapped about the commanded one
+            if axis == 2:
+                return r["final_pose_commanded"][2] + r["yaw_error_rad"]
+            return r["final_pose_true"][axis]
+
+        ratios = [travel(r) / r["final_pose_commanded"][axis] for r in runs
+                  if not r["fell"] and r["final_pose_commanded"][axis]]  # fmt: skip
+        out["commanded"] = cmd
+        out["achieved"] = float(cmd * np.mean(ratios)) if ratios else None
     if any("mean_speed_error_mps" in r for r in runs):
         out["mean_speed_error_mps"] = mean("mean_speed_error_mps")
         out["mean_turn_error_radps"] = mean("mean_turn_error_radps")
@@ -166,9 +179,16 @@ def _fmt(v, f=".3f"):
     return "n/a" if v is None else format(v, f)
 
 
+def _achieved(r: dict) -> str:
+    if r.get("achieved") is None:
+        return "-"
+    return f"{r['achieved']:.3f} ({r['commanded']:g})"
+
+
 def table(rows: list[dict]) -> str:
     lines = [
-        "| case | fallen | steps | mean speed [m/s] | pose error max [mm] (% of commanded) | "
+        "| case | fallen | steps | achieved (commanded) [m/s, rad/s] | pose error max [mm] "
+        "(% of commanded) | "
         "yaw error max [deg] | odometry error max [mm] (% of commanded; % of torso path) | "
         "odometry yaw max [deg] |",
         "|---|---|---|---|---|---|---|---|",
@@ -180,7 +200,7 @@ def table(rows: list[dict]) -> str:
         opct += f"{r['odometry_error_pct_of_path_max']:.1f} %)"
         lines.append(
             f"| {r['case']} | {r['fallen']}/{r['seeds']} | {_fmt(r['steps'], '.1f')} | "
-            f"{_fmt(r['mean_speed_mps'])} | {_fmt(r['pose_error_m_max'] * 1e3, '.1f')}{pct} | "
+            f"{_achieved(r)} | {_fmt(r['pose_error_m_max'] * 1e3, '.1f')}{pct} | "
             f"{_fmt(r['yaw_error_deg_max'], '.2f')} | "
             f"{_fmt(r['odometry_error_m_max'] * 1e3, '.1f')}{opct} | "
             f"{_fmt(r['odometry_yaw_error_deg_max'], '.2f')} |"
