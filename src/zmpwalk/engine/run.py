@@ -168,7 +168,7 @@ def run_walk(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
-    from zmpwalk.engine.walk import WalkEngine, standing_posture
+    from zmpwalk.engine.walk import standing_posture
     from zmpwalk.nao.posture import crouch_posture
     from zmpwalk.sim.mujoco.robot import MujocoNao, has_display
 
@@ -181,29 +181,15 @@ def run_walk(
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
     try:
-        if viewer and robot.open_viewer(key_callback=getattr(commands, "key", None)):
-            print(KEY_HELP, file=stream)
-        engine = WalkEngine(cfg, robot, q0)
-        engine.open_ended = commands is not None
-        if target is not None:
-            engine.set_target(*target)
+        engine = _start_engine(cfg, robot, q0, commands, target, viewer, stream)
     except BaseException:
         robot.close()
         raise
     plan = engine.plan
-    for message in engine.clip_messages:
-        print(f"warning: {message}", file=stream)
-    engine.messages.clear()
     max_ticks = round(cfg.engine.max_duration_s / cfg.model.ts)
     out.mkdir(parents=True, exist_ok=True)
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
-    truth0 = robot.truth()
-    heading = _heading(truth0)
-    start_frame = (
-        0.5 * (truth0.foot_pos_left[0] + truth0.foot_pos_right[0]),
-        0.5 * (truth0.foot_pos_left[1] + truth0.foot_pos_right[1]),
-        heading,
-    )
+    start_frame = _start_frame(robot.truth())
     fall_stop = cfg.engine.fall_stop
     bar = Progress(
         min(plan.n_samples, max_ticks + 400),
@@ -221,26 +207,7 @@ def run_walk(
                 if commands is not None or engine.k >= max_ticks:
                     _steer(engine, commands, engine.k >= max_ticks, stream)
                 row = engine.tick()
-                truth = robot.truth()
-                outside, distance = support.check(truth)
-                row.update(
-                    t_truth=truth.t,
-                    zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
-                    com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
-                    com_true_z=float(truth.com[2]),
-                    foot_left_x=float(truth.foot_pos_left[0]),
-                    foot_left_y=float(truth.foot_pos_left[1]),
-                    foot_right_x=float(truth.foot_pos_right[0]),
-                    foot_right_y=float(truth.foot_pos_right[1]),
-                    torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
-                    force_left_z=float(truth.force_left[2]),
-                    force_right_z=float(truth.force_right[2]),
-                    zmp_outside=outside, zmp_outside_m=distance,
-                    bias_true_x=float(truth.fsr_zmp_bias[0]),
-                    bias_true_y=float(truth.fsr_zmp_bias[1]),
-                    torso_x=float(truth.torso_pos[0]), torso_y=float(truth.torso_pos[1]),
-                    torso_yaw=yaw_of(truth.torso_rot),
-                )  # fmt: skip
+                row.update(_truth_row(robot, support))
                 row.update(_reference_on_true_feet(row))
                 log.append(row)
                 rows.append(row)
@@ -259,6 +226,12 @@ def run_walk(
     except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
         pass
 
+    return _finish(cfg, engine, robot, rows, pushes, out, video, wall, start_frame, error, stream)
+
+
+def _finish(cfg, engine, robot, rows, pushes, out, video, wall, start_frame, error, stream):
+    """metrics.json and the plots of a run; re-raises the run's error after writing them."""
+    heading = start_frame[2]
     columns = _columns(rows)
     result = walk_metrics.summarize_walk(
         columns,
@@ -294,6 +267,51 @@ def run_walk(
         )
         raise error
     return to_json(result)
+
+
+def _start_engine(cfg, robot, q0, commands, target, viewer: bool, stream):
+    """The engine of a run, steered (the viewer opened first, so its keys reach the source)."""
+    from zmpwalk.engine.walk import WalkEngine
+
+    if viewer and robot.open_viewer(key_callback=getattr(commands, "key", None)):
+        print(KEY_HELP, file=stream)
+    engine = WalkEngine(cfg, robot, q0)
+    engine.open_ended = commands is not None
+    if target is not None:
+        engine.set_target(*target)
+    for message in engine.clip_messages:
+        print(f"warning: {message}", file=stream)
+    engine.messages.clear()
+    return engine
+
+
+def _start_frame(truth) -> tuple[float, float, float]:
+    """The start frame: the true feet's midpoint, x along their mean yaw."""
+    return (
+        0.5 * (truth.foot_pos_left[0] + truth.foot_pos_right[0]),
+        0.5 * (truth.foot_pos_left[1] + truth.foot_pos_right[1]),
+        _heading(truth),
+    )
+
+
+def _truth_row(robot, support) -> dict:
+    """The ground truth after a tick's physics step, as log columns."""
+    truth = robot.truth()
+    outside, distance = support.check(truth)
+    return dict(
+        t_truth=truth.t,
+        zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
+        com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
+        com_true_z=float(truth.com[2]),
+        foot_left_x=float(truth.foot_pos_left[0]), foot_left_y=float(truth.foot_pos_left[1]),
+        foot_right_x=float(truth.foot_pos_right[0]), foot_right_y=float(truth.foot_pos_right[1]),
+        torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
+        force_left_z=float(truth.force_left[2]), force_right_z=float(truth.force_right[2]),
+        zmp_outside=outside, zmp_outside_m=distance,
+        bias_true_x=float(truth.fsr_zmp_bias[0]), bias_true_y=float(truth.fsr_zmp_bias[1]),
+        torso_x=float(truth.torso_pos[0]), torso_y=float(truth.torso_pos[1]),
+        torso_yaw=yaw_of(truth.torso_rot),
+    )  # fmt: skip
 
 
 def steered_config(
