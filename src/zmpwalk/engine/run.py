@@ -363,6 +363,8 @@ def _steer(engine, commands, out_of_time: bool, stream) -> None:
         engine.stop()
     elif isinstance(cmd, Velocity):
         engine.set_command(cmd.vx, cmd.vy, cmd.wz)
+        if isinstance(commands, ScheduleSource):  # its clips were reported before the walk
+            engine.messages.clear()
         for message in engine.messages:
             print(f"warning: t = {engine.k * engine.model.ts:.2f} s: {message}", file=stream)
         engine.messages.clear()
