@@ -89,6 +89,7 @@ CASES = [
 # The paper's closed loop made to walk: the estimate fed back in full, the command propagated
 # from it (A x_est + b u) and the balance stabilizer on the support ankle (docs/walking.md).
 PAPER_LOOP = {
+    "anchor_on_odometry": False,  # as configs/paper-loop.toml: re-anchored, these walks fell
     "feedback_gain": 1.0,
     "command_from": "controlled",
     "stabilizer_gyro": (0.03, 0.03),
@@ -140,10 +141,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", default="benchmarks/walks.json")
+    ap.add_argument(
+        "--only", nargs="+",
+        help="re-run only the cases whose names contain one of these (the others' rows are kept "
+        "from --out)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     results = []
     out_path = Path(args.out)
-    for name, engine, estimation, *robot in CASES:
+    chosen = [c for c in CASES if not args.only or any(o in c[0] for o in args.only)]
+    if args.only:
+        names = {c[0] for c in chosen}
+        results = [r for r in json.loads(out_path.read_text()) if r["case"] not in names]
+    for name, engine, estimation, *robot in chosen:
         for seed in args.seeds:
             data = config_to_mapping(Config())
             data["engine"].update(engine)
