@@ -93,9 +93,9 @@ def time_engine_walk(
             count[0] += 1
             if count[0] <= warmup:
                 return
-            tag = bool(row.get("qp_active", 0))
-            out["tick"].add(int(round(row["tick_us"] * 1000)), tag)
-            out["controller"].add(int(round(row["controller_us"] * 1000)), tag)
+            tag = bool(row.qp_active)
+            out["tick"].add(int(round(row.tick_us * 1000)), tag)
+            out["controller"].add(int(round(row.controller_us * 1000)), tag)
             out["loop"].add(loop_ns, tag)
 
         stops.append(_walk(engine, robot, max_ticks, on_tick))

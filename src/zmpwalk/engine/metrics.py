@@ -51,6 +51,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from zmpwalk.engine.record import COL
+
 __all__ = [
     "SOLE_LENGTH",
     "SOLE_WIDTH",
@@ -339,7 +341,7 @@ def summarize_walk(
         wall_time_s: wall time of the run loop [s].
         heading: initial walking direction [rad] for ``forward_distance_m``.
     """
-    t_truth = np.asarray(log["t_truth"], dtype=float)
+    t_truth = np.asarray(log[COL.t_truth], dtype=float)
     n = len(t_truth)
     fell = fall_time is not None
     sim_time = float(t_truth[-1]) if n else 0.0
@@ -351,32 +353,32 @@ def summarize_walk(
 
     landing = np.asarray(ss_end, dtype=float) * ts
     n_done = steps_completed(landing, end_time) if n else 0
-    com = np.column_stack([col("com_true_x"), col("com_true_y")])
+    com = np.column_stack([col(COL.com_true_x), col(COL.com_true_y)])
     speed = None
     if n_done > 0:
         speed = mean_speed(t_truth, com, ss_begin[0] * ts, landing[n_done - 1])
 
-    true = np.column_stack([col("zmp_true_x"), col("zmp_true_y")])
+    true = np.column_stack([col(COL.zmp_true_x), col(COL.zmp_true_y)])
     ref_world = reference_at(
-        col("t"), np.column_stack([col("zmp_ref_x"), col("zmp_ref_y")]), t_truth
+        col(COL.t), np.column_stack([col(COL.zmp_ref_x), col(COL.zmp_ref_y)]), t_truth
     )
     tracking_world = zmp_tracking(ref_world[upright], true[upright])
-    if "zmp_ref_feet_x" in log:
+    if COL.zmp_ref_feet_x in log:
         ref = reference_at(
-            col("t"), np.column_stack([col("zmp_ref_feet_x"), col("zmp_ref_feet_y")]), t_truth
+            col(COL.t), np.column_stack([col(COL.zmp_ref_feet_x), col(COL.zmp_ref_feet_y)]), t_truth
         )
         tracking = zmp_tracking(ref[upright], true[upright])
     else:
         tracking = tracking_world
-    outside = col("zmp_outside")[upright]
+    outside = col(COL.zmp_outside)[upright]
     outside = outside[np.isfinite(outside)]
-    jerk = np.column_stack([col("jerk_x"), col("jerk_y")])[upright]
-    bias = np.column_stack([col("bias_est_x"), col("bias_est_y")])[upright]
+    jerk = np.column_stack([col(COL.jerk_x), col(COL.jerk_y)])[upright]
+    bias = np.column_stack([col(COL.bias_est_x), col(COL.bias_est_y)])[upright]
     max_jerk = tuple(float(v) for v in np.max(np.abs(jerk), axis=0)) if len(jerk) else None
     bias_mean = tail_mean(t_truth[upright], bias) if len(bias) else None
     injected = None
-    if "bias_true_x" in log and len(bias):
-        true_bias = np.column_stack([col("bias_true_x"), col("bias_true_y")])[upright]
+    if COL.bias_true_x in log and len(bias):
+        true_bias = np.column_stack([col(COL.bias_true_x), col(COL.bias_true_y)])[upright]
         injected = tail_mean(t_truth[upright], true_bias)
     bias_error = None
     if injected is not None and bias_mean is not None:
@@ -398,9 +400,9 @@ def summarize_walk(
         "bias_estimate_m": _xy(bias_mean),
         "bias_injected_m": _xy(injected),
         "bias_error_m": bias_error,
-        "controller_step_us": percentiles(col("controller_us")),
-        "engine_tick_us": percentiles(col("tick_us")),
-        "ik_clipped_ticks": int(np.nansum(col("ik_clipped"))) if "ik_clipped" in log else None,
+        "controller_step_us": percentiles(col(COL.controller_us)),
+        "engine_tick_us": percentiles(col(COL.tick_us)),
+        "ik_clipped_ticks": int(np.nansum(col(COL.ik_clipped))) if COL.ik_clipped in log else None,
         "ticks": int(n),
         "duration_s": sim_time,
         "wall_time_s": float(wall_time_s),

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from zmpwalk.engine.record import COL
 from zmpwalk.gait.plan import Phase
 
 __all__ = ["plot_zmp_axis", "plot_bias", "write_plots", "phase_spans"]
@@ -107,41 +108,42 @@ def plot_zmp_axis(
     if axis not in ("x", "y"):
         raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
     plt = _pyplot()
-    t = np.asarray(log["t"], dtype=float)
-    t_truth = np.asarray(log["t_truth"], dtype=float)
-    spans = phase_spans(t, log["phase"])
+    t = np.asarray(log[COL.t], dtype=float)
+    t_truth = np.asarray(log[COL.t_truth], dtype=float)
+    spans = phase_spans(t, log[COL.phase])
     fig, (top, bottom) = plt.subplots(
         2, 1, figsize=(_width(t), 6.2), sharex=True, gridspec_kw={"height_ratios": [2.2, 1.0]}
     )
-    zmp_true = np.asarray(log[f"zmp_true_{axis}"], dtype=float)
-    com_true = np.asarray(log[f"com_true_{axis}"], dtype=float)
+    zmp_true = np.asarray(log[COL.axis("zmp_true", axis)], dtype=float)
+    com_true = np.asarray(log[COL.axis("com_true", axis)], dtype=float)
     drift_label = ""
-    if f"zmp_ref_feet_{axis}" in log:
+    if COL.axis("zmp_ref_feet", axis) in log:
         # the truth seen from the feet: minus the feet's drift from their planned poses (the
         # same legged-odometry frame the robot's estimator and the zmp_rmse_m metric use)
-        drift = np.asarray(log[f"zmp_ref_feet_{axis}"], float) - np.asarray(
-            log[f"zmp_ref_{axis}"], float
+        drift = np.asarray(log[COL.axis("zmp_ref_feet", axis)], float) - np.asarray(
+            log[COL.axis("zmp_ref", axis)], float
         )
         zmp_true, com_true = zmp_true - drift, com_true - drift
         drift_label = " (feet frame)"
     top.plot(t_truth, zmp_true, color="tab:red", lw=1.0, label="true ZMP" + drift_label)
-    top.plot(t, log[f"zmp_est_{axis}"], color="tab:green", lw=0.9, alpha=0.8, label="estimated ZMP")
+    zmp_est, zmp_ref = log[COL.axis("zmp_est", axis)], log[COL.axis("zmp_ref", axis)]
+    top.plot(t, zmp_est, color="tab:green", lw=0.9, alpha=0.8, label="estimated ZMP")
     top.plot(t_truth, com_true, color="tab:blue", lw=1.6, label="true CoM" + drift_label)
-    top.plot(t, log[f"zmp_ref_{axis}"], color="black", ls="--", lw=1.3, label="reference ZMP")
+    top.plot(t, zmp_ref, color="black", ls="--", lw=1.3, label="reference ZMP")
     _decorate(top, spans, fall_time, pushes, legend=True)
     top.set_ylabel(f"ZMP, CoM {axis} [m]")
     fig.suptitle(title or f"{axis}-axis response", fontsize=12)
     _robust_ylim(
         top,
-        [log[f"zmp_ref_{axis}"]],
-        [com_true, zmp_true, log[f"zmp_est_{axis}"]],
+        [zmp_ref],
+        [com_true, zmp_true, zmp_est],
     )
     _legend_above(top)
-    bottom.plot(t, log[f"jerk_{axis}"], color="black", lw=0.9)
+    bottom.plot(t, log[COL.axis("jerk", axis)], color="black", lw=0.9)
     _decorate(bottom, spans, fall_time, pushes)
     bottom.set_ylabel(f"jerk u$_{axis}$ [m/s$^3$]")
     bottom.set_xlabel("time [s]")
-    _robust_ylim(bottom, [], [log[f"jerk_{axis}"]])
+    _robust_ylim(bottom, [], [log[COL.axis("jerk", axis)]])
     if len(t):
         t_end = max(t[-1], t_truth[-1])
         bottom.set_xlim(t[0], t_end + 0.01 * (t_end - t[0]))
@@ -201,21 +203,22 @@ def plot_bias(
     ``{"left": (x, y), "right": (x, y)}`` [m], the per-foot CoP bias, in single support.
     """
     plt = _pyplot()
-    t = np.asarray(log["t"], dtype=float)
-    spans = phase_spans(t, log["phase"])
+    t = np.asarray(log[COL.t], dtype=float)
+    spans = phase_spans(t, log[COL.phase])
     fig, axes = plt.subplots(2, 1, figsize=(_width(t), 5.2), sharex=True)
     for k, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
-        mm = 1000.0 * np.asarray(log[f"bias_est_{axis}"], dtype=float)
+        mm = 1000.0 * np.asarray(log[COL.axis("bias_est", axis)], dtype=float)
         ax.plot(t, mm, color="black", lw=1.2, label="estimated bias (observer)")
         shown = [mm]
-        if f"bias_true_{axis}" in log and np.any(np.asarray(log[f"bias_true_{axis}"], float)):
-            injected = 1000.0 * np.asarray(log[f"bias_true_{axis}"], dtype=float)
-            t_true = np.asarray(log.get("t_truth", t), dtype=float)
+        true_name = COL.axis("bias_true", axis)
+        if true_name in log and np.any(np.asarray(log[true_name], float)):
+            injected = 1000.0 * np.asarray(log[true_name], dtype=float)
+            t_true = np.asarray(log.get(COL.t_truth, t), dtype=float)
             ax.plot(t_true, injected, color="tab:purple", ls="--", lw=1.0,
                     label="injected bias (sensor model, load-weighted feet)")  # fmt: skip
             shown.append(injected)
         elif foot_bias is not None:
-            model = _support_foot_bias(log["phase"], foot_bias, k)
+            model = _support_foot_bias(log[COL.phase], foot_bias, k)
             ax.plot(
                 t,
                 model,
@@ -251,7 +254,7 @@ def write_plots(
 ) -> list[Path]:
     """``zmp_x.png``, ``zmp_y.png`` and ``bias.png`` of a walk log in ``out_dir``."""
     out = Path(out_dir)
-    if len(np.asarray(log["t"])) == 0:
+    if len(np.asarray(log[COL.t])) == 0:
         return []
     suffix = f" ({label})" if label else ""
     return [

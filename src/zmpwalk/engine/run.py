@@ -3,9 +3,9 @@
 :func:`run_walk` builds the robot in the standing posture, drives a
 :class:`~zmpwalk.engine.walk.WalkEngine` tick by tick and writes to ``out_dir``:
 
-- ``log.csv`` (:class:`~zmpwalk.engine.runlog.RunLog`, flushed as it goes): per control tick the
-  engine's row (:data:`zmpwalk.engine.walk.LOG_COLUMNS`: reference, measured and estimated ZMP,
-  CoM, jerk, bias estimate, support phase, timings) with the ground truth after the tick's
+- ``log.csv`` (:class:`~zmpwalk.engine.runlog.RunLog`, flushed as it goes): per control tick its
+  :class:`~zmpwalk.engine.record.TickRecord` (the engine's part: reference, measured and estimated
+  ZMP, CoM, jerk, bias estimate, support phase, timings) with the ground truth after the tick's
   physics step (``t_truth = t + ts``: true ZMP, CoM, feet, torso, the feet's normal forces and
   whether the true ZMP is outside the true support polygon, see :mod:`zmpwalk.engine.metrics`;
   ``bias_true_x/y``, the ZMP bias the sensor model put on the FSRs);
@@ -34,18 +34,14 @@ import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
 from zmpwalk.engine import metrics as walk_metrics
-from zmpwalk.engine.progress import Progress
+from zmpwalk.engine.harness import ProgressBar, push_record, to_json
+from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
-from zmpwalk.engine.walk import LOG_COLUMNS
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
-RUN_LOG_COLUMNS = (
-    *LOG_COLUMNS,
-    "t_truth", "force_left_z", "force_right_z", "zmp_outside", "zmp_outside_m",
-    "zmp_ref_feet_x", "zmp_ref_feet_y", "bias_true_x", "bias_true_y",
-)  # fmt: skip
+RUN_LOG_COLUMNS = LOG_COLUMNS  # the fields of TickRecord, in order
 
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
          "zmp_y": "zmp_y.png", "bias": "bias.png", "video": "walk.mp4"}  # fmt: skip
@@ -61,32 +57,6 @@ def new_run_dir(prefix: str = "walk", root: str | Path = "runs") -> Path:
     return path
 
 
-def push_record(p: Push) -> dict:
-    """A push as JSON (the format of ``zmpwalk stand``'s metrics)."""
-    return {
-        "start_s": p.start,
-        "duration_s": p.duration if math.isfinite(p.duration) else "inf",
-        "force_n": list(p.force),
-    }
-
-
-def to_json(value):
-    """``value`` with numpy scalars/arrays as Python numbers/lists and NaN/inf as None."""
-    if isinstance(value, dict):
-        return {str(k): to_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_json(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
-
-
 def _yaw(rot: np.ndarray) -> float:
     return math.atan2(rot[1, 0], rot[0, 0])
 
@@ -97,28 +67,41 @@ def _heading(truth) -> float:
     return a + 0.5 * math.remainder(b - a, 2 * math.pi)
 
 
-def _reference_on_true_feet(row: dict) -> dict:
-    """The reference ZMP moved with the feet's drift: ``zmp_ref + mean(true - planned foot)``
-    over the feet in contact (both in double support, the support foot otherwise).
-
-    The plan is open-loop in the world: feet slip a few centimetres over a long walk, and the
-    reference carried along with them is what the robot can track (legged odometry).
-    """
-    phase = int(row["phase"])
-    sides = {0: ("left", "right"), 1: ("left",), 2: ("right",)}[phase]
-    dx = np.mean([row[f"foot_{s}_x"] - row[f"plan_{s}_x"] for s in sides])
-    dy = np.mean([row[f"foot_{s}_y"] - row[f"plan_{s}_y"] for s in sides])
-    return {"zmp_ref_feet_x": row["zmp_ref_x"] + dx, "zmp_ref_feet_y": row["zmp_ref_y"] + dy}
+def _columns(records: list[TickRecord]) -> dict[str, np.ndarray]:
+    """The logged records as numeric arrays per column (text columns left out)."""
+    return {
+        name: np.array([getattr(r, name) for r in records], dtype=float)
+        for name in RUN_LOG_COLUMNS
+        if name not in TEXT_COLUMNS
+    }
 
 
-def _columns(rows: list[dict]) -> dict[str, np.ndarray]:
-    """The logged rows as numeric arrays per column (text columns left out)."""
-    out: dict[str, np.ndarray] = {}
-    for name in RUN_LOG_COLUMNS:
-        if name == "qp_status":
-            continue
-        out[name] = np.array([r.get(name, math.nan) for r in rows], dtype=float)
-    return out
+def _check_arguments(cfg, pushes, out: Path) -> tuple[Push, ...]:
+    if not isinstance(cfg, Config):
+        raise ValueError(f"cfg must be a zmpwalk.config.Config, got {type(cfg).__name__}")
+    pushes = tuple(pushes)
+    for p in pushes:
+        if not isinstance(p, Push):
+            raise ValueError(f"pushes must be Push objects (parse_push), got {type(p).__name__}")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
+    return pushes
+
+
+def _start(cfg: Config, pushes: tuple[Push, ...]):
+    """The simulated NAO standing in the start posture and the walk engine driving it."""
+    from zmpwalk.engine.walk import WalkEngine, standing_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
+    try:
+        engine = WalkEngine(cfg, robot, q0)
+    except BaseException:
+        robot.close()
+        raise
+    return engine, robot
 
 
 def run_walk(
@@ -148,82 +131,26 @@ def run_walk(
         Any exception of the engine or the robot, after ``metrics.json`` (with ``"error"``), the
         log so far and the plots have been written.
     """
-    if not isinstance(cfg, Config):
-        raise ValueError(f"cfg must be a zmpwalk.config.Config, got {type(cfg).__name__}")
-    pushes = tuple(pushes)
-    for p in pushes:
-        if not isinstance(p, Push):
-            raise ValueError(f"pushes must be Push objects (parse_push), got {type(p).__name__}")
-    stream = sys.stderr if stream is None else stream
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
-    from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
-
-    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
-    try:
-        engine = WalkEngine(cfg, robot, q0)
-    except BaseException:
-        robot.close()
-        raise
-    plan = engine.plan
+    pushes = _check_arguments(cfg, pushes, out)
+    stream = sys.stderr if stream is None else stream
+    engine, robot = _start(cfg, pushes)
     for message in engine.clip_messages:
         print(f"warning: {message}", file=stream)
     out.mkdir(parents=True, exist_ok=True)
-    support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
     heading = _heading(robot.truth())
-    fall_stop = cfg.engine.fall_stop
-    bar = Progress(
-        plan.n_samples, label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
+    bar = ProgressBar(
+        engine.plan.n_samples, f"walk {cfg.engine.controller}", stream, enabled=progress
     )
-    rows: list[dict] = []
-    error: BaseException | None = None
     t_start = time.perf_counter()
-    try:
-        writer = _video_writer(out / FILES["video"]) if video else nullcontext()
-        with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
-            while not engine.finished:
-                row = engine.tick()
-                truth = robot.truth()
-                outside, distance = support.check(truth)
-                row.update(
-                    t_truth=truth.t,
-                    zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
-                    com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
-                    com_true_z=float(truth.com[2]),
-                    foot_left_x=float(truth.foot_pos_left[0]),
-                    foot_left_y=float(truth.foot_pos_left[1]),
-                    foot_right_x=float(truth.foot_pos_right[0]),
-                    foot_right_y=float(truth.foot_pos_right[1]),
-                    torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
-                    force_left_z=float(truth.force_left[2]),
-                    force_right_z=float(truth.force_right[2]),
-                    zmp_outside=outside, zmp_outside_m=distance,
-                    bias_true_x=float(truth.fsr_zmp_bias[0]),
-                    bias_true_y=float(truth.fsr_zmp_bias[1]),
-                )  # fmt: skip
-                row.update(_reference_on_true_feet(row))
-                log.append(row)
-                rows.append(row)
-                if frames is not None:
-                    frames.capture(robot)
-                if robot.fallen and fall_stop:
-                    break
-                bar.update(engine.k, f"t {row['t']:5.2f} s  step {row['step']}")
-    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
-        error = exc
+    records, error = _drive(engine, robot, out, video, bar)
     wall = time.perf_counter() - t_start
-    bar.update(engine.k, "fell" if robot.fallen else "")
-    bar.close()
+    bar.close("fell" if robot.fallen else "")
     try:
         robot.close()
     except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
         pass
-
-    columns = _columns(rows)
+    columns = _columns(records)
     result = walk_metrics.summarize_walk(
         columns,
         ss_begin=[s.ss_begin for s in engine.plan.steps],
@@ -233,12 +160,50 @@ def run_walk(
         wall_time_s=wall,
         heading=heading,
     )
-    result.update(_context(cfg, engine, pushes, rows, out, video))
+    result.update(_context(cfg, engine, pushes, records, out, video))
     if error is not None:
         result["error"] = f"{type(error).__name__}: {error}"
     (out / FILES["metrics"]).write_text(
         json.dumps(to_json(result), indent=2, allow_nan=False) + "\n"
     )
+    _plots_after(cfg, out, columns, result, pushes, error, stream)
+    if error is not None:
+        print(
+            f"walk ended by {type(error).__name__} at tick {len(records)}; "
+            f"log, metrics and plots so far are in {out}/",
+            file=stream,
+        )
+        raise error
+    return to_json(result)
+
+
+def _drive(engine, robot, out: Path, video: bool, bar: ProgressBar):
+    """Tick the engine to the end of the plan (or the fall, ``engine.fall_stop``), logging each
+    tick's record with its ground truth; returns ``(records, exception or None)``."""
+    cfg = engine.cfg
+    support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
+    fall_stop = cfg.engine.fall_stop
+    records: list[TickRecord] = []
+    try:
+        writer = _video_writer(out / FILES["video"]) if video else nullcontext()
+        with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
+            while not engine.finished:
+                record = engine.tick()
+                truth = robot.truth()
+                record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
+                log.append(record)
+                records.append(record)
+                if frames is not None:
+                    frames.capture(robot)
+                if robot.fallen and fall_stop:
+                    break
+                bar.update(engine.k, f"t {record.t:5.2f} s  step {record.step}")
+    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        return records, exc
+    return records, None
+
+
+def _plots_after(cfg, out: Path, columns, result, pushes, error, stream) -> None:
     label = f"{cfg.engine.controller}, {cfg.sensors.profile} sensors"
     foot_bias = None
     if cfg.sensors.profile == "realistic":
@@ -249,14 +214,6 @@ def run_walk(
         if error is None:
             raise
         print(f"warning: the plots failed too ({plot_error})", file=stream)
-    if error is not None:
-        print(
-            f"walk ended by {type(error).__name__} at tick {len(rows)}; "
-            f"log, metrics and plots so far are in {out}/",
-            file=stream,
-        )
-        raise error
-    return to_json(result)
 
 
 def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_bias) -> None:
@@ -277,7 +234,7 @@ def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:
     applied = next((c.applied for c in plan.command_clips), None)
     stats = getattr(getattr(engine.controller, "controller", None), "stats", None)
     qp = dataclasses.asdict(stats) if dataclasses.is_dataclass(stats) else None
-    statuses = [r.get("qp_status", "") for r in rows]
+    statuses = [r.qp_status for r in rows]
     files = {k: v for k, v in FILES.items() if k != "video" or video}
     return {
         "controller": cfg.engine.controller,

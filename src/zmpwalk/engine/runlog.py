@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -33,13 +34,14 @@ class RunLog:
         self._pending = 0
         self.rows = 0
 
-    def append(self, row: Mapping[str, float | str]) -> None:
-        out: list[object] = [math.nan] * len(self.columns)
-        for key, value in row.items():
-            try:
-                out[self._index[key]] = value
-            except KeyError:
-                raise ValueError(f"RunLog: unknown column {key!r}") from None
+    def append(self, row) -> None:
+        """Write a row: a mapping ``column -> value`` (missing columns NaN) or a record
+        (a dataclass such as :class:`~zmpwalk.engine.record.TickRecord`) with a field per
+        column."""
+        if dataclasses.is_dataclass(row):
+            out = [getattr(row, c) for c in self.columns]
+        else:
+            out = self._from_mapping(row)
         self._writer.writerow(
             [f"{v:.9g}" if isinstance(v, float) else v for v in out]  # compact, lossless enough
         )
@@ -47,6 +49,15 @@ class RunLog:
         self._pending += 1
         if self._pending >= self.flush_every:
             self.flush()
+
+    def _from_mapping(self, row: Mapping[str, float | str]) -> list[object]:
+        out: list[object] = [math.nan] * len(self.columns)
+        for key, value in row.items():
+            try:
+                out[self._index[key]] = value
+            except KeyError:
+                raise ValueError(f"RunLog: unknown column {key!r}") from None
+        return out
 
     def flush(self) -> None:
         self._fh.flush()

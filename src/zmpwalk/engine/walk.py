@@ -31,6 +31,7 @@ import numpy as np
 
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
+from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.model.cart_table import CartTable
@@ -42,16 +43,6 @@ from zmpwalk.nao.stabilizer import BalanceStabilizer
 from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
 __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
-
-LOG_COLUMNS = (
-    "t", "phase", "step",
-    "zmp_ref_x", "zmp_ref_y", "zmp_true_x", "zmp_true_y", "zmp_meas_x", "zmp_meas_y",
-    "zmp_est_x", "zmp_est_y", "com_true_x", "com_true_y", "com_true_z", "com_enc_x", "com_enc_y",
-    "com_est_x", "com_est_y", "com_cmd_x", "com_cmd_y", "jerk_x", "jerk_y",
-    "bias_est_x", "bias_est_y", "foot_left_x", "foot_left_y", "foot_right_x", "foot_right_y",
-    "load_left", "load_right", "torso_z", "torso_tilt", "controller_us", "tick_us", "qp_active",
-    "qp_status", "ik_clipped", "plan_left_x", "plan_left_y", "plan_right_x", "plan_right_y",
-)  # fmt: skip
 
 
 def _yaw(rot: np.ndarray) -> float:
@@ -172,8 +163,8 @@ class WalkEngine:
 
         return correct
 
-    def tick(self) -> dict:
-        """Run one control period; returns the log row of this tick."""
+    def tick(self) -> TickRecord:
+        """Run one control period; returns the record of this tick (its truth fields unset)."""
         if self.finished:
             raise ValueError("the walk plan is finished; build a new engine to walk again")
         t_start = time.perf_counter()
@@ -235,20 +226,20 @@ class WalkEngine:
         self.k += 1
         info = self.controller.info()
         bias = self.estimator.bias
-        return {
-            "t": k * self.model.ts, "phase": int(fs.phase),
-            "step": -1 if fs.step_index is None else fs.step_index,
-            "zmp_ref_x": zref[0], "zmp_ref_y": zref[1],
-            "zmp_meas_x": zmp_meas[0], "zmp_meas_y": zmp_meas[1],
-            "zmp_est_x": zmp_est[0], "zmp_est_y": zmp_est[1],
-            "com_enc_x": com_enc[0], "com_enc_y": com_enc[1],
-            "com_est_x": x_est[0, 0], "com_est_y": x_est[1, 0],
-            "com_cmd_x": self.x_cmd[0, 0], "com_cmd_y": self.x_cmd[1, 0],
-            "jerk_x": u[0], "jerk_y": u[1], "bias_est_x": bias[0], "bias_est_y": bias[1],
-            "load_left": frame.load_left, "load_right": frame.load_right,
-            "controller_us": controller_us, "tick_us": tick_us,
-            "qp_active": info.get("qp_active", 0), "qp_status": info.get("qp_status", ""),
-            "ik_clipped": int(sol.clipped),
-            "plan_left_x": fs.left.x, "plan_left_y": fs.left.y,
-            "plan_right_x": fs.right.x, "plan_right_y": fs.right.y,
-        }  # fmt: skip
+        return TickRecord(
+            t=k * self.model.ts, phase=int(fs.phase),
+            step=-1 if fs.step_index is None else fs.step_index,
+            zmp_ref_x=zref[0], zmp_ref_y=zref[1],
+            zmp_meas_x=zmp_meas[0], zmp_meas_y=zmp_meas[1],
+            zmp_est_x=zmp_est[0], zmp_est_y=zmp_est[1],
+            com_enc_x=com_enc[0], com_enc_y=com_enc[1],
+            com_est_x=x_est[0, 0], com_est_y=x_est[1, 0],
+            com_cmd_x=self.x_cmd[0, 0], com_cmd_y=self.x_cmd[1, 0],
+            jerk_x=u[0], jerk_y=u[1], bias_est_x=bias[0], bias_est_y=bias[1],
+            load_left=frame.load_left, load_right=frame.load_right,
+            controller_us=controller_us, tick_us=tick_us,
+            qp_active=info.get("qp_active", 0), qp_status=info.get("qp_status", ""),
+            ik_clipped=int(sol.clipped),
+            plan_left_x=fs.left.x, plan_left_y=fs.left.y,
+            plan_right_x=fs.right.x, plan_right_y=fs.right.y,
+        )  # fmt: skip

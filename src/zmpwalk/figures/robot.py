@@ -26,6 +26,7 @@ import numpy as np
 
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.engine.plots import plot_bias, plot_zmp_axis
+from zmpwalk.engine.record import COL
 from zmpwalk.engine.run import run_walk
 from zmpwalk.engine.runlog import read_log
 from zmpwalk.sim.mujoco.disturbances import constant_push
@@ -110,17 +111,17 @@ def make_fig13(out: Path) -> dict:
                                          zmp_bias_right=(0.0, 0.0)),
     )  # fmt: skip
     metrics0, log0 = _run(out, "fig13-no-injected-bias", unbiased)
-    n = min(len(log["t"]), len(log0["t"]))
+    n = min(len(log[COL.t]), len(log0[COL.t]))
     log = {k: np.asarray(v)[:n] for k, v in log.items()}
     log0 = {k: np.asarray(v)[:n] for k, v in log0.items()}
-    t = np.asarray(log["t"], float)
+    t = np.asarray(log[COL.t], float)
     windows = {"last_2s": t >= t[-1] - 2.0, "walking": (t > 3.0) & (t < t[-1] - 2.0)}
     result = {"walk": _summary(metrics), "walk_without_injected_bias": _summary(metrics0)}
     errors = []
     for name, window in windows.items():
-        est = _tail(log, ("bias_est_x", "bias_est_y"), window)
-        est0 = _tail(log0, ("bias_est_x", "bias_est_y"), window)
-        injected = _tail(log, ("bias_true_x", "bias_true_y"), window)
+        est = _tail(log, (COL.bias_est_x, COL.bias_est_y), window)
+        est0 = _tail(log0, (COL.bias_est_x, COL.bias_est_y), window)
+        injected = _tail(log, (COL.bias_true_x, COL.bias_true_y), window)
         attributed = est - est0
         result[f"bias_estimate_{name}_m"] = {"x": float(est[0]), "y": float(est[1])}
         result[f"bias_injected_{name}_m"] = {"x": float(injected[0]), "y": float(injected[1])}
@@ -156,12 +157,12 @@ def make_fig14(out: Path) -> dict:
     half = cfg.lmpc.foot_size[0] / 2
     from matplotlib.figure import Figure
 
-    keep = np.asarray(log["t"], float) < FIG14_STAND_S  # standing only
+    keep = np.asarray(log[COL.t], float) < FIG14_STAND_S  # standing only
     log = {k: np.asarray(v)[keep] for k, v in log.items()}
-    t = np.asarray(log["t"], float)
-    t_truth = np.asarray(log["t_truth"], float)
-    ref = np.asarray(log["zmp_ref_x"], float)
-    drift = np.asarray(log["zmp_ref_feet_x"], float) - ref
+    t = np.asarray(log[COL.t], float)
+    t_truth = np.asarray(log[COL.t_truth], float)
+    ref = np.asarray(log[COL.zmp_ref_x], float)
+    drift = np.asarray(log[COL.zmp_ref_feet_x], float) - ref
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2.0, 1.0))
     for ax in (top, bottom):
@@ -172,10 +173,10 @@ def make_fig14(out: Path) -> dict:
     top.plot(t, ref + half, color="tab:orange", lw=1.0, label="ZMP constraint (foot rectangle)")
     top.plot(t, ref - half, color="tab:orange", lw=1.0)
     top.plot(t, ref, "k--", lw=1.2, label="reference ZMP")
-    top.plot(t_truth, np.asarray(log["zmp_true_x"], float) - drift, color="tab:red", lw=1.0,
+    top.plot(t_truth, np.asarray(log[COL.zmp_true_x], float) - drift, color="tab:red", lw=1.0,
              label="true ZMP (feet frame)")  # fmt: skip
-    top.plot(t, log["zmp_est_x"], color="tab:green", lw=1.0, label="estimated ZMP")
-    top.plot(t_truth, np.asarray(log["com_true_x"], float) - drift, color="tab:blue", lw=1.6,
+    top.plot(t, log[COL.zmp_est_x], color="tab:green", lw=1.0, label="estimated ZMP")
+    top.plot(t_truth, np.asarray(log[COL.com_true_x], float) - drift, color="tab:blue", lw=1.6,
              label="true CoM (feet frame)")  # fmt: skip
     top.set_ylabel("x [m]")
     top.set_title(
@@ -184,17 +185,17 @@ def make_fig14(out: Path) -> dict:
         fontsize=10,
     )
     top.legend(fontsize=8, ncol=3, loc="lower left")
-    bottom.plot(t, log["jerk_x"], color="black", lw=0.9)
+    bottom.plot(t, log[COL.jerk_x], color="black", lw=0.9)
     bottom.set_ylabel("jerk u$_x$ [m/s$^3$]")
     bottom.set_xlabel("time [s]")
     fig.savefig(out / "fig14.png", dpi=110)
     pushed = t >= FIG14_PUSH_START_S
-    est_err = np.asarray(log["zmp_est_x"], float)[pushed] - ref[pushed]
-    true_err = (np.asarray(log["zmp_true_x"], float) - drift - ref)[pushed]
-    active = np.asarray(log["qp_active"], float)[pushed]
+    est_err = np.asarray(log[COL.zmp_est_x], float)[pushed] - ref[pushed]
+    true_err = (np.asarray(log[COL.zmp_true_x], float) - drift - ref)[pushed]
+    active = np.asarray(log[COL.qp_active], float)[pushed]
     return {
         "max_true_zmp_error_m": float(np.nanmax(np.abs(true_err))),
-        "estimated_bias_end_m": float(np.asarray(log["bias_est_x"], float)[-1]),
+        "estimated_bias_end_m": float(np.asarray(log[COL.bias_est_x], float)[-1]),
         **_summary(metrics),
         "push_n": FIG14_PUSH_N,
         "constraint_half_length_m": half,

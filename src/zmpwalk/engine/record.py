@@ -1,0 +1,156 @@
+"""The record of one control tick of a walk: the single definition of the walk log's columns.
+
+:class:`TickRecord` is what :meth:`zmpwalk.engine.walk.WalkEngine.tick` returns (the engine's
+part: reference, measured and estimated ZMP, CoM, jerk, bias estimate, support phase, timings)
+and what the run harness completes with the ground truth after the tick's physics step
+(:meth:`TickRecord.add_truth`: true ZMP, CoM, feet, torso, normal forces, support-polygon check,
+the injected FSR bias). The walk log's columns (``log.csv``) are its fields, in field order;
+metrics, plots and figures read the columns through :data:`COL` (``COL.zmp_true_x`` is the
+column name ``"zmp_true_x"``; a misspelt name raises ``AttributeError``), so no module types a
+column name of its own.
+
+Timing: the engine's fields are of tick ``k`` (``t = k ts``), the truth fields of the instant
+after its physics step (``t_truth = t + ts``), see :mod:`zmpwalk.engine.metrics`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["TickRecord", "COL", "LOG_COLUMNS", "ENGINE_COLUMNS", "TRUTH_COLUMNS", "TEXT_COLUMNS"]
+
+NAN = math.nan
+
+
+@dataclass(slots=True)
+class TickRecord:
+    """One row of the walk log (units SI: m, s, N, rad, m/s^3; timings in microseconds).
+
+    Fields marked *truth* are filled by :meth:`add_truth` (NaN until then); the others by the
+    engine. ``phase`` is the gait phase code (:class:`zmpwalk.gait.plan.Phase`), ``step`` the step
+    in progress (-1: none), ``qp_status`` the constrained LMPC's solver status (text).
+    """
+
+    t: float = NAN
+    phase: int = -1
+    step: int = -1
+    zmp_ref_x: float = NAN
+    zmp_ref_y: float = NAN
+    zmp_true_x: float = NAN  # truth
+    zmp_true_y: float = NAN  # truth
+    zmp_meas_x: float = NAN
+    zmp_meas_y: float = NAN
+    zmp_est_x: float = NAN
+    zmp_est_y: float = NAN
+    com_true_x: float = NAN  # truth
+    com_true_y: float = NAN  # truth
+    com_true_z: float = NAN  # truth
+    com_enc_x: float = NAN
+    com_enc_y: float = NAN
+    com_est_x: float = NAN
+    com_est_y: float = NAN
+    com_cmd_x: float = NAN
+    com_cmd_y: float = NAN
+    jerk_x: float = NAN
+    jerk_y: float = NAN
+    bias_est_x: float = NAN
+    bias_est_y: float = NAN
+    foot_left_x: float = NAN  # truth
+    foot_left_y: float = NAN  # truth
+    foot_right_x: float = NAN  # truth
+    foot_right_y: float = NAN  # truth
+    load_left: float = NAN
+    load_right: float = NAN
+    torso_z: float = NAN  # truth
+    torso_tilt: float = NAN  # truth
+    controller_us: float = NAN
+    tick_us: float = NAN
+    qp_active: int = 0
+    qp_status: str = ""
+    ik_clipped: int = 0
+    plan_left_x: float = NAN
+    plan_left_y: float = NAN
+    plan_right_x: float = NAN
+    plan_right_y: float = NAN
+    t_truth: float = NAN  # truth
+    force_left_z: float = NAN  # truth
+    force_right_z: float = NAN  # truth
+    zmp_outside: float = NAN  # truth: 1.0 outside the true support polygon, 0.0 inside
+    zmp_outside_m: float = NAN  # truth: distance outside it
+    zmp_ref_feet_x: float = NAN  # truth: the reference carried with the feet's drift
+    zmp_ref_feet_y: float = NAN  # truth
+    bias_true_x: float = NAN  # truth: the FSR ZMP bias the sensor model injected
+    bias_true_y: float = NAN  # truth
+
+    def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
+        """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after
+        the tick's physics step, the torso tilt and the support check ``(outside, distance)``
+        (:class:`zmpwalk.engine.metrics.SupportCheck`)."""
+        self.t_truth = truth.t
+        self.zmp_true_x, self.zmp_true_y = float(truth.zmp[0]), float(truth.zmp[1])
+        self.com_true_x, self.com_true_y = float(truth.com[0]), float(truth.com[1])
+        self.com_true_z = float(truth.com[2])
+        self.foot_left_x = float(truth.foot_pos_left[0])
+        self.foot_left_y = float(truth.foot_pos_left[1])
+        self.foot_right_x = float(truth.foot_pos_right[0])
+        self.foot_right_y = float(truth.foot_pos_right[1])
+        self.torso_z, self.torso_tilt = float(truth.torso_pos[2]), torso_tilt
+        self.force_left_z = float(truth.force_left[2])
+        self.force_right_z = float(truth.force_right[2])
+        self.zmp_outside, self.zmp_outside_m = outside, distance
+        self.bias_true_x = float(truth.fsr_zmp_bias[0])
+        self.bias_true_y = float(truth.fsr_zmp_bias[1])
+        self._carry_reference_with_feet()
+
+    def _carry_reference_with_feet(self) -> None:
+        """``zmp_ref_feet = zmp_ref + mean(true - planned foot)`` over the feet in contact (both
+        in double support, the support foot otherwise).
+
+        The plan is open-loop in the world: feet slip a few centimetres over a long walk, and the
+        reference carried along with them is what the robot can track (legged odometry).
+        """
+        feet = {
+            "left": (self.foot_left_x - self.plan_left_x, self.foot_left_y - self.plan_left_y),
+            "right": (self.foot_right_x - self.plan_right_x, self.foot_right_y - self.plan_right_y),
+        }
+        sides = {0: ("left", "right"), 1: ("left",), 2: ("right",)}[int(self.phase)]
+        self.zmp_ref_feet_x = self.zmp_ref_x + np.mean([feet[s][0] for s in sides])
+        self.zmp_ref_feet_y = self.zmp_ref_y + np.mean([feet[s][1] for s in sides])
+
+    def values(self) -> tuple:
+        """The field values in column order (:data:`LOG_COLUMNS`)."""
+        return dataclasses.astuple(self)
+
+
+LOG_COLUMNS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TickRecord))
+_TRUTH_ONLY = (
+    "zmp_true_", "com_true_", "foot_left_", "foot_right_", "torso_", "t_truth", "force_",
+    "zmp_outside", "zmp_ref_feet_", "bias_true_",
+)  # fmt: skip
+TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c.startswith(_TRUTH_ONLY))
+ENGINE_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c not in TRUTH_COLUMNS)
+TEXT_COLUMNS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(TickRecord) if f.type in ("str", str)
+)
+
+
+class _Columns:
+    """Column names as attributes (``COL.zmp_true_x == "zmp_true_x"``), checked against
+    :class:`TickRecord`'s fields; ``COL.axis("zmp_true", "x")`` for per-axis columns."""
+
+    __slots__ = ()
+
+    def __getattr__(self, name: str) -> str:
+        if name in LOG_COLUMNS:
+            return name
+        raise AttributeError(f"the walk log has no column {name!r}")
+
+    def axis(self, stem: str, axis: str) -> str:
+        return getattr(self, f"{stem}_{axis}")
+
+
+COL = _Columns()

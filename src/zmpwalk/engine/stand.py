@@ -1,0 +1,201 @@
+"""Standing on the simulated NAO: the servos hold the crouched walking posture, no balance control.
+
+:func:`run_stand` stands the robot (CoM at ``model.com_height`` above the soles) for a given
+simulated time, optionally pushed on the torso, and writes to ``out_dir``:
+
+- ``sensors.csv``: one row per control tick (10 ms), flushed as it goes: FSR forces, per-foot
+  CoPs, the FSR ZMP (level frame and, placed with the true torso position, world), the true ZMP,
+  CoM, torso height and tilt (:data:`CSV_COLUMNS`);
+- ``metrics.json``: ``fell``, ``fall_time_s``, ``duration_s``, ``realtime_factor``, CoP mean and
+  spread (true and FSR), the crouch joint angles, the configuration;
+- ``cop.png``: the FSR centre of pressure against the true one;
+- ``stand.mp4`` with ``video=True``.
+
+The run stops :data:`STOP_AFTER_FALL_S` after a fall.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from zmpwalk.config import Config, config_to_mapping
+from zmpwalk.engine.harness import ProgressBar, push_record, to_json
+
+__all__ = ["run_stand", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS"]
+
+STOP_AFTER_FALL_S = 0.5
+
+CSV_COLUMNS = (
+    "t",
+    *(f"fsr_l{i}" for i in range(4)),
+    *(f"fsr_r{i}" for i in range(4)),
+    "load_l", "load_r",
+    "cop_l_x", "cop_l_y", "cop_r_x", "cop_r_y",
+    "zmp_level_x", "zmp_level_y", "zmp_level_z",
+    "zmp_fsr_x", "zmp_fsr_y",
+    "zmp_true_x", "zmp_true_y",
+    "com_x", "com_y", "com_z",
+    "torso_z", "tilt",
+)  # fmt: skip
+_COL = {name: i for i, name in enumerate(CSV_COLUMNS)}
+
+LEG_JOINTS = ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
+
+
+def _stats(values: np.ndarray) -> dict:
+    values = values[np.all(np.isfinite(values), axis=1)]
+    if len(values) == 0:
+        return {"mean": None, "std": None}
+    return {"mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist()}
+
+
+def _row(robot) -> list[float]:
+    frame = robot.read()
+    truth = robot.truth()
+    zmp_fsr = truth.torso_pos + frame.zmp  # level frame placed at the true torso
+    return [
+        frame.t, *frame.fsr_left, *frame.fsr_right, frame.load_left, frame.load_right,
+        *frame.cop_left, *frame.cop_right, *frame.zmp, zmp_fsr[0], zmp_fsr[1],
+        truth.zmp[0], truth.zmp[1], *truth.com, truth.torso_pos[2], robot.torso_tilt(),
+    ]  # fmt: skip
+
+
+def run_stand(
+    cfg: Config,
+    out_dir: str | Path,
+    duration: float,
+    pushes=(),
+    video: bool = False,
+    viewer: bool = False,
+    progress: bool = True,
+    stream: TextIO | None = None,
+) -> dict:
+    """Stand the simulated NAO for ``duration`` simulated seconds; returns the metrics.
+
+    Args:
+        cfg: the configuration (``model.com_height``, ``robot``, ``sensors``).
+        out_dir: output folder (created).
+        duration: simulated time [s].
+        pushes: :class:`~zmpwalk.sim.mujoco.disturbances.Push` objects on the torso.
+        video: also write ``stand.mp4``; viewer: show ``mujoco.viewer`` if a display exists.
+        progress: draw a progress bar on ``stream`` (default ``sys.stderr``).
+    """
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    stream = sys.stderr if stream is None else stream
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    pushes = tuple(pushes)
+    posture = crouch_posture(cfg.model.com_height)
+    robot = MujocoNao(cfg.robot, cfg.sensors, posture=posture, disturbances=pushes, viewer=viewer)
+    writer = None
+    if video:
+        from zmpwalk.sim.mujoco.video import VideoWriter
+
+        writer = VideoWriter(out / "stand.mp4")
+    n_ticks = int(round(duration / robot.control_dt))
+    bar = ProgressBar(n_ticks, "stand", stream, enabled=progress)
+    t_start = time.perf_counter()
+    rows, wall_physics = _hold(robot, posture, n_ticks, out / "sensors.csv", writer, bar, stream)
+    wall = time.perf_counter() - t_start
+    bar.close("fell" if robot.fallen else "")
+    if writer is not None:
+        writer.close()
+    robot.close()
+    metrics = _metrics(cfg, robot, np.array(rows), posture, pushes, duration, wall, wall_physics)
+    (out / "metrics.json").write_text(
+        json.dumps(to_json(metrics), indent=2, allow_nan=False) + "\n"
+    )
+    data = np.array(rows)
+    t = data[:, _COL["t"]]
+    true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
+    fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
+    _plot(out / "cop.png", t, fsr_zmp, true_zmp, robot.fall_time, pushes)
+    return metrics
+
+
+def _hold(robot, posture, n_ticks: int, csv_path: Path, writer, bar, stream):
+    """Command the posture every tick, log a row per tick; returns ``(rows, physics wall time)``."""
+    rows: list[list[float]] = []
+    stop_tick = None
+    wall_physics = 0.0
+    with csv_path.open("w", buffering=1) as csv:
+        csv.write(",".join(CSV_COLUMNS) + "\n")
+        for tick in range(n_ticks):
+            row = _row(robot)
+            rows.append(row)
+            csv.write(",".join(f"{v:.6g}" for v in row) + "\n")
+            if writer is not None:
+                writer.capture(robot)
+            robot.command(posture)
+            t0 = time.perf_counter()
+            robot.step()
+            wall_physics += time.perf_counter() - t0
+            if robot.fallen and stop_tick is None:
+                stop_tick = tick + int(round(STOP_AFTER_FALL_S / robot.control_dt))
+                print(f"  fell at t = {robot.fall_time:.2f} s", file=stream)
+            if stop_tick is not None and tick >= stop_tick:
+                break
+            bar.update(tick + 1, f"torso z {row[_COL['torso_z']]:.3f} m")
+    return rows, wall_physics
+
+
+def _metrics(cfg, robot, data, posture, pushes, duration, wall, wall_physics) -> dict:
+    from zmpwalk.nao import description as nao
+
+    t = data[:, _COL["t"]]
+    true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
+    fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
+    upright = t < robot.fall_time if robot.fallen else np.ones(len(t), dtype=bool)
+    return {
+        "fell": bool(robot.fallen),
+        "fall_time_s": robot.fall_time,
+        "duration_s": float(robot.time),
+        "requested_duration_s": float(duration),
+        "realtime_factor": float(robot.time / wall),
+        "realtime_factor_step_only": float(robot.time / wall_physics),
+        "wall_time_s": float(wall),
+        "sensors": cfg.sensors.profile,
+        "ground": cfg.robot.ground,
+        "pushes": [push_record(p) for p in pushes],
+        "cop_statistics_over": "ticks before the fall (all ticks if it did not fall)",
+        "cop_true_world": _stats(true_zmp[upright]),
+        "cop_fsr_world": _stats(fsr_zmp[upright]),
+        "cop_fsr_minus_true": _stats((fsr_zmp - true_zmp)[upright]),
+        "com_height_mean_m": float(np.mean(data[upright, _COL["com_z"]])),
+        "crouch_posture_rad": {
+            n: float(posture[i]) for i, n in enumerate(nao.JOINT_NAMES) if n[1:] in LEG_JOINTS
+        },
+        "config": config_to_mapping(cfg),
+    }
+
+
+def _plot(path: Path, t, fsr_zmp, true_zmp, fall_time, pushes) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for k, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
+        ax.plot(t, true_zmp[:, k] * 1000, label="true CoP (contact forces)", lw=1.6)
+        ax.plot(t, fsr_zmp[:, k] * 1000, label="FSR CoP (sensor model)", lw=1.0, alpha=0.85)
+        ax.set_ylabel(f"{axis} [mm]")
+        for p in pushes:
+            ax.axvspan(p.start, min(p.end, t[-1]), color="orange", alpha=0.15)
+        if fall_time is not None:
+            ax.axvline(fall_time, color="red", ls="--", lw=1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[0].set_title("Standing NAO: centre of pressure, FSR vs true (world frame)")
+    axes[1].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
