@@ -6,7 +6,18 @@ import argparse
 
 from zmpwalk.config import Config, ConfigError, load_config
 
-__all__ = ["add_push_option", "add_config_option", "base_config", "parse_pushes"]
+__all__ = [
+    "add_push_option", "add_config_option", "add_output_options", "base_config", "parse_pushes",
+    "EXIT_HELP",
+]  # fmt: skip
+
+EXIT_HELP = (
+    "exit status: 0 done (also after a fall without --fail-on-fall); 1 fell (--fail-on-fall); "
+    "2 bad input or usage; 3 simulation unstable (marked sim_unstable); 4 environment "
+    "(output not writable, disk full, --out holds another run, renderer missing for --video); "
+    "5 internal error; 130 interrupted by SIGINT, 143 by SIGTERM (the result so far is "
+    "written, marked interrupted)."
+)
 
 
 def add_push_option(p: argparse.ArgumentParser) -> None:
@@ -16,8 +27,24 @@ def add_push_option(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="T,FX,FY,DURATION",
-        help="push the torso with (FX, FY) N from T s for DURATION s (inf: constant); repeatable",
+        help="push the torso with (FX, FY) N from T s for DURATION s (inf: constant); "
+        "|FX|, |FY| <= 1000 N; repeatable",
     )
+
+
+def add_output_options(p: argparse.ArgumentParser, default: str | None, files: str) -> None:
+    """``--out DIR``, ``--overwrite`` and ``--no-progress``."""
+    where = f"default {default}" if default else "default runs/<command>-<date-time>"
+    p.add_argument(
+        "--out", default=default, metavar="DIR",
+        help=f"output folder ({where}); it must not hold another run's files ({files}): such a "
+        "folder is refused unless --overwrite",
+    )  # fmt: skip
+    p.add_argument(
+        "--overwrite", action="store_true",
+        help="replace the run in --out: its files are removed first (other files stay)",
+    )  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def add_config_option(p: argparse.ArgumentParser) -> None:

@@ -7,8 +7,11 @@ parses the options and prints the summary. Writes to ``--out DIR`` (default
 ``runs/walk-YYYYmmdd-HHMMSS``): ``metrics.json``, ``log.csv``, ``zmp_x.png``, ``zmp_y.png``,
 ``bias.png`` and, with ``--video``, ``walk.mp4``.
 
-Exit status: 0 after a run (also after a fall, unless ``--fail-on-fall``: then 1), 2 for bad
-options or configuration (nothing is simulated then).
+Exit status (:data:`zmpwalk.commands._options.EXIT_HELP`): 0 after a run (also after a fall,
+unless ``--fail-on-fall``: then 1), 2 for bad options or configuration (nothing is simulated
+then), 3 when the simulation became unstable, 4 for the environment (output not writable,
+``--out`` holding another run without ``--overwrite``, no renderer for ``--video``: the walk
+still runs and writes everything else), 130/143 when interrupted by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -18,7 +21,9 @@ import sys
 from pathlib import Path
 
 from zmpwalk.commands._options import (
+    EXIT_HELP,
     add_config_option,
+    add_output_options,
     add_push_option,
     base_config,
     parse_pushes,
@@ -47,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Walk the simulated NAO with the paper's control and estimation scheme and "
         "write metrics.json, log.csv and the Figs. 11-13 style plots to --out DIR. Options "
         "override --config FILE.toml, which overrides the defaults (zmpwalk config).",
+        epilog=EXIT_HELP,
     )
     p.add_argument(
         "--controller",
@@ -69,13 +75,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="flat ground or rough (random steps, robot.ground = uneven)",
     )
     add_config_option(p)
-    p.add_argument("--out", metavar="DIR", help="output folder (default runs/walk-<date-time>)")
+    add_output_options(p, None, "metrics.json, log.csv, plots, walk.mp4")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
     p.add_argument(
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -126,7 +131,12 @@ def format_summary(m: dict) -> str:
         f"{m['steps_planned']} steps, command vx {cmd['vx']:.3g} m/s vy {cmd['vy']:.3g} m/s "
         f"wz {cmd['wz']:.3g} rad/s"
     )
-    if m["fell"]:
+    if m.get("outcome") == "interrupted":
+        result = (
+            f"INTERRUPTED ({m.get('interrupted_by')}) after {m['steps_completed']}/"
+            f"{m['steps_planned']} steps"
+        )
+    elif m["fell"]:
         result = (
             f"FELL at t = {m['fall_time_s']:.2f} s after {m['steps_completed']}/"
             f"{m['steps_planned']} steps"
@@ -168,10 +178,14 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else new_run_dir("walk")
     metrics = run_walk(
-        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress, stream=sys.stderr
-    )
+        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
+        stream=sys.stderr, overwrite=args.overwrite,
+    )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:
         print("zmpwalk walk: the robot fell (--fail-on-fall)", file=sys.stderr)
         return 1
+    if metrics.get("video_error"):
+        print(f"zmpwalk walk: error: no video: {metrics['video_error']}", file=sys.stderr)
+        return 4
     return 0

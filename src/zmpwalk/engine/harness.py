@@ -1,21 +1,172 @@
-"""What the walk and stand harnesses share: JSON of results and pushes, the progress bar.
+"""What the walk and stand harnesses share: results as JSON, the run folder, signals, progress.
 
 - :func:`to_json` / :func:`push_record`: a run's results as JSON (numpy numbers as Python ones,
   NaN/inf as ``null``), a push in the one format both harnesses write;
+- :func:`write_json_atomic` / :func:`atomic_path`: results written to a temporary name in the
+  same folder and renamed, so a reader (or a full disk) never sees a half-written file;
+- :func:`claim_run_dir`: a run folder is never silently mixed: a folder that holds another
+  run's files is refused, unless ``overwrite`` (which removes those files first);
+- :class:`Interrupted` and :func:`interrupts_handled`: SIGINT and SIGTERM both end a run the
+  same way (an exception, so the harness writes a complete result marked ``interrupted``);
+  :func:`signals_deferred` holds them back while a result is being written;
 - :class:`ProgressBar`: a tqdm bar on a stream that never stops the run: if the stream fails
   (a closed pipe, a full disk), one warning goes to ``sys.stderr`` (if it can) and the bar is
   switched off.
+
+Outcomes of a run (``metrics.json`` ``"outcome"``): :data:`OUTCOMES`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
+import os
+import signal
 import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 
-__all__ = ["to_json", "push_record", "ProgressBar"]
+__all__ = [
+    "OUTCOMES", "to_json", "push_record", "write_json_atomic", "atomic_path", "claim_run_dir",
+    "RunDirError", "Interrupted", "interrupts_handled", "signals_deferred", "ProgressBar",
+    "OptionalVideo", "warn",
+]  # fmt: skip
+
+OUTCOMES = ("completed", "fell", "interrupted", "sim_unstable", "error")
+
+# every file a walk or a stand may leave in its folder (what --overwrite removes)
+RUN_FILES = (
+    "metrics.json", "log.csv", "zmp_x.png", "zmp_y.png", "bias.png", "walk.mp4",
+    "sensors.csv", "cop.png", "stand.mp4", "MUJOCO_LOG.TXT",
+)  # fmt: skip
+
+
+class RunDirError(OSError):
+    """The output folder cannot be used (holds another run, is a file, cannot be created)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was asked to stop by a signal (SIGINT: Ctrl-C, or SIGTERM: ``kill``, ``timeout``).
+
+    A :class:`KeyboardInterrupt`, so code that handles Ctrl-C handles both; ``signum`` tells
+    which, ``exit_code`` is the shell's ``128 + signum`` (130, 143).
+    """
+
+    def __init__(self, signum: int = signal.SIGINT):
+        self.signum = int(signum)
+        super().__init__(signal.Signals(self.signum).name)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+_deferred: list[int] | None = None  # signals received while a result is being written
+
+
+def _raise_interrupted(signum, frame) -> None:
+    if _deferred is not None:
+        _deferred.append(signum)
+        return
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def interrupts_handled() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`Interrupted` inside the block (main thread only; a
+    no-op elsewhere); the previous handlers are restored after it."""
+    try:
+        old = {s: signal.signal(s, _raise_interrupted) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[list[int]]:
+    """Hold SIGINT/SIGTERM back inside the block (a result is being written); the list it yields
+    collects them, and the first is raised as :class:`Interrupted` after the block."""
+    global _deferred
+    outer = _deferred
+    _deferred = [] if outer is None else outer
+    try:
+        yield _deferred
+    finally:
+        pending, _deferred = _deferred, outer
+    if outer is None and pending:
+        raise Interrupted(pending[0])
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; renamed to ``path`` when the block ends
+    without an exception, removed otherwise (``path`` is then left as it was)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_json_atomic(path: Path, value) -> None:
+    """``value`` (through :func:`to_json`) as indented JSON to ``path``, atomically and with
+    signals held back: ``path`` is either the complete new file or untouched."""
+    text = json.dumps(to_json(value), indent=2, allow_nan=False) + "\n"
+    with signals_deferred(), atomic_path(path) as tmp:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) -> Path:
+    """Make ``out`` the folder of a new run: created if missing; refused (:class:`RunDirError`)
+    if it holds another run's files (``files``) unless ``overwrite``, which removes them first
+    (and nothing else: files that are not a run's stay)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunDirError(
+            f"--out {str(out)!r}: cannot create the folder ({_reason(exc)})"
+        ) from None
+    old = sorted(name for name in files if (out / name).exists())
+    if old and not overwrite:
+        raise RunDirError(
+            f"--out {str(out)!r} holds another run ({', '.join(old)}); choose another folder "
+            "or add --overwrite to replace that run"
+        )
+    for name in old:
+        try:
+            (out / name).unlink()
+        except OSError as exc:
+            raise RunDirError(
+                f"--out {str(out)!r}: cannot remove {name} ({_reason(exc)})"
+            ) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise RunDirError(f"--out {str(out)!r}: the folder is not writable")
+    return out
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
 
 
 def push_record(p) -> dict:
@@ -42,6 +193,66 @@ def to_json(value):
     if isinstance(value, (float, np.floating)):
         return float(value) if math.isfinite(value) else None
     return value
+
+
+def warn(stream: TextIO, text: str) -> None:
+    """``warning: text`` on ``stream``; a stream that cannot be written is ignored (a warning
+    must never stop a run)."""
+    try:
+        print(f"warning: {text}", file=stream)
+    except (OSError, ValueError):
+        pass
+
+
+class OptionalVideo:
+    """An MP4 of the run that may fail without failing the run (no renderer, no encoder).
+
+    ``OptionalVideo(path, stream, enabled)``; ``capture(robot)`` every tick, ``close()`` at the
+    end. On the first failure: one warning on ``stream``, the partial file removed, ``error``
+    set to the reason; later calls do nothing.
+    """
+
+    def __init__(self, path: Path, stream: TextIO, enabled: bool = True):
+        self.path = Path(path)
+        self.stream = stream
+        self.enabled = enabled
+        self.error: str | None = None
+        self._writer = None
+        if enabled:
+            self._guard(self._open)
+
+    def _open(self) -> None:
+        from zmpwalk.sim.mujoco.video import VideoWriter
+
+        self._writer = VideoWriter(self.path)
+
+    def _guard(self, action, *args) -> None:
+        try:
+            action(*args)
+        except Exception as exc:  # noqa: BLE001 - the video is optional: say why, go on
+            writer, self._writer = self._writer, None
+            self.error = f"{type(exc).__name__}: {exc}"
+            if writer is not None:
+                with contextlib.suppress(Exception):
+                    writer.close()
+            with contextlib.suppress(OSError):
+                self.path.unlink()
+            warn(self.stream, f"no video ({self.error}); the run goes on without it")
+
+    @property
+    def active(self) -> bool:
+        return self._writer is not None
+
+    def capture(self, robot) -> None:
+        if self._writer is not None:
+            self._guard(self._writer.capture, robot)
+
+    def close(self) -> None:
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            self._writer = writer
+            self._guard(writer.close)
+            self._writer = None
 
 
 class ProgressBar:

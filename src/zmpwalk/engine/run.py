@@ -10,22 +10,27 @@
   whether the true ZMP is outside the true support polygon, see :mod:`zmpwalk.engine.metrics`;
   ``bias_true_x/y``, the ZMP bias the sensor model put on the FSRs);
 - ``metrics.json`` (:func:`zmpwalk.engine.metrics.summarize_walk` plus the run's context and its
-  full configuration), written also when the run ends by an exception (with ``"error"``);
+  full configuration), written however the run ends, atomically (a temporary name renamed), with
+  ``"outcome"``: ``completed``, ``fell``, ``interrupted`` (SIGINT or SIGTERM, ``interrupted_by``),
+  ``sim_unstable`` (the physics health check, :mod:`zmpwalk.sim.health`, stopped the run; it
+  never counts as a walk) or ``error`` (with ``"error"``); ``steps_completed`` counts the steps
+  landed before the end; ``files`` lists the files that exist;
 - ``zmp_x.png``, ``zmp_y.png``, ``bias.png`` (:mod:`zmpwalk.engine.plots`, Figs. 11-13);
-- ``walk.mp4`` with ``video=True`` (a frame every 4th tick, 25 fps, written as it goes).
+- ``walk.mp4`` with ``video=True`` (a frame every 4th tick, 25 fps, written as it goes; a
+  renderer that fails costs the video, with one warning, not the walk).
 
 A fall ends the run (``engine.fall_stop``) and is reported in the metrics (``fell``), not raised.
+The folder must not hold another run (:func:`~zmpwalk.engine.harness.claim_run_dir`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
+import signal
 import sys
 import time
 from collections.abc import Iterable
-from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
 from typing import TextIO
@@ -34,9 +39,20 @@ import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
 from zmpwalk.engine import metrics as walk_metrics
-from zmpwalk.engine.harness import ProgressBar, push_record, to_json
+from zmpwalk.engine.harness import (
+    Interrupted,
+    OptionalVideo,
+    ProgressBar,
+    RunDirError,
+    claim_run_dir,
+    push_record,
+    to_json,
+    warn,
+    write_json_atomic,
+)
 from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
+from zmpwalk.sim.health import SimulationUnstable
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -84,7 +100,7 @@ def _check_arguments(cfg, pushes, out: Path) -> tuple[Push, ...]:
         if not isinstance(p, Push):
             raise ValueError(f"pushes must be Push objects (parse_push), got {type(p).__name__}")
     if out.exists() and not out.is_dir():
-        raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
+        raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
     return pushes
 
 
@@ -104,6 +120,23 @@ def _start(cfg: Config, pushes: tuple[Push, ...]):
     return engine, robot
 
 
+@dataclasses.dataclass
+class _Walk:
+    """The state of one run, filled as it goes (the engine is None if the start failed)."""
+
+    cfg: Config
+    out: Path
+    pushes: tuple[Push, ...]
+    stream: TextIO
+    engine: object = None
+    robot: object = None
+    records: list[TickRecord] = dataclasses.field(default_factory=list)
+    error: BaseException | None = None
+    heading: float = 0.0
+    wall: float = 0.0
+    video: OptionalVideo | None = None
+
+
 def run_walk(
     cfg: Config,
     out_dir: str | Path,
@@ -111,131 +144,188 @@ def run_walk(
     video: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    overwrite: bool = False,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
     Args:
         cfg: the whole configuration (controller, command and steps in ``cfg.engine``; sensors,
             ground and physics in ``cfg.sensors`` / ``cfg.robot``).
-        out_dir: output folder (created).
+        out_dir: output folder (created; :func:`~zmpwalk.engine.harness.claim_run_dir`).
         pushes: pushes on the torso during the walk.
-        video: also write ``walk.mp4``.
+        video: also write ``walk.mp4`` (if the renderer fails: one warning, no video,
+            ``metrics["video_error"]``).
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
+        overwrite: replace another run's files in ``out_dir`` (else refused).
 
     Returns:
-        The metrics (as written to ``metrics.json``).
+        The metrics (as written to ``metrics.json``), ``outcome`` "completed" or "fell".
 
     Raises:
         ValueError: bad arguments (before any simulation).
-        Any exception of the engine or the robot, after ``metrics.json`` (with ``"error"``), the
-        log so far and the plots have been written.
+        RunDirError: ``out_dir`` is a file, cannot be created or holds another run.
+        SimulationUnstable, KeyboardInterrupt (``Interrupted`` for SIGINT/SIGTERM) or any other
+        exception of the engine or the robot: after ``metrics.json`` (``"outcome"``
+        "sim_unstable", "interrupted" or "error"), the log so far and the plots are written.
     """
     out = Path(out_dir)
     pushes = _check_arguments(cfg, pushes, out)
     stream = sys.stderr if stream is None else stream
-    engine, robot = _start(cfg, pushes)
-    for message in engine.clip_messages:
-        print(f"warning: {message}", file=stream)
-    out.mkdir(parents=True, exist_ok=True)
-    heading = _heading(robot.truth())
-    bar = ProgressBar(
-        engine.plan.n_samples, f"walk {cfg.engine.controller}", stream, enabled=progress
-    )
+    claim_run_dir(out, overwrite)
+    run = _Walk(cfg, out, pushes, stream)
     t_start = time.perf_counter()
-    records, error = _drive(engine, robot, out, video, bar)
-    wall = time.perf_counter() - t_start
-    bar.close("fell" if robot.fallen else "")
     try:
-        robot.close()
-    except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
-        pass
-    columns = _columns(records)
-    result = walk_metrics.summarize_walk(
-        columns,
-        ss_begin=[s.ss_begin for s in engine.plan.steps],
-        ss_end=[s.ss_end for s in engine.plan.steps],
-        ts=cfg.model.ts,
-        fall_time=robot.fall_time if robot.fallen else None,
-        wall_time_s=wall,
-        heading=heading,
-    )
-    result.update(_context(cfg, engine, pushes, records, out, video))
-    if error is not None:
-        result["error"] = f"{type(error).__name__}: {error}"
-    (out / FILES["metrics"]).write_text(
-        json.dumps(to_json(result), indent=2, allow_nan=False) + "\n"
-    )
-    _plots_after(cfg, out, columns, result, pushes, error, stream)
-    if error is not None:
-        print(
-            f"walk ended by {type(error).__name__} at tick {len(records)}; "
-            f"log, metrics and plots so far are in {out}/",
-            file=stream,
+        run.engine, run.robot = _start(cfg, pushes)
+        for message in run.engine.clip_messages:
+            warn(stream, message)
+        run.heading = _heading(run.robot.truth())
+        run.video = OptionalVideo(out / FILES["video"], stream, enabled=video)
+        _drive(run, progress)
+    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        run.error = exc
+    run.wall = time.perf_counter() - t_start
+    _close(run)
+    result = _finish(run)
+    if run.error is not None:
+        name = type(run.error).__name__
+        warn(
+            stream,
+            f"walk ended by {name} after {len(run.records)} ticks "
+            f"({result['outcome']}); log, metrics and plots so far are in {out}/",
         )
-        raise error
-    return to_json(result)
+        raise run.error
+    return result
 
 
-def _drive(engine, robot, out: Path, video: bool, bar: ProgressBar):
+def _drive(run: _Walk, progress: bool) -> None:
     """Tick the engine to the end of the plan (or the fall, ``engine.fall_stop``), logging each
-    tick's record with its ground truth; returns ``(records, exception or None)``."""
-    cfg = engine.cfg
+    tick's record with its ground truth."""
+    engine, robot, cfg = run.engine, run.robot, run.cfg
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
     fall_stop = cfg.engine.fall_stop
-    records: list[TickRecord] = []
+    bar = ProgressBar(
+        engine.plan.n_samples, f"walk {cfg.engine.controller}", run.stream, enabled=progress
+    )
     try:
-        writer = _video_writer(out / FILES["video"]) if video else nullcontext()
-        with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
+        with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log:
             while not engine.finished:
                 record = engine.tick()
                 truth = robot.truth()
                 record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
                 log.append(record)
-                records.append(record)
-                if frames is not None:
-                    frames.capture(robot)
+                run.records.append(record)
+                run.video.capture(robot)
                 if robot.fallen and fall_stop:
                     break
                 bar.update(engine.k, f"t {record.t:5.2f} s  step {record.step}")
-    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
-        return records, exc
-    return records, None
+    finally:
+        bar.close("fell" if robot.fallen else "")
 
 
-def _plots_after(cfg, out: Path, columns, result, pushes, error, stream) -> None:
+def _close(run: _Walk) -> None:
+    if run.video is not None:
+        run.video.close()
+    if run.robot is not None:
+        try:
+            run.robot.close()
+        except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
+            pass
+
+
+def _outcome(error: BaseException | None, fell: bool) -> str:
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted"
+    if isinstance(error, SimulationUnstable):
+        return "sim_unstable"
+    if error is not None:
+        return "error"
+    return "fell" if fell else "completed"
+
+
+def _plan(run: _Walk):
+    if run.engine is not None:
+        return run.engine.plan
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    e = run.cfg.engine
+    return FootstepPlanner(run.cfg.gait, e.steps, (e.speed, e.lateral, e.turn),
+                           ts=run.cfg.model.ts).plan  # fmt: skip
+
+
+def _finish(run: _Walk) -> dict:
+    """Write ``metrics.json`` (atomically), then the plots, then ``metrics.json`` again with
+    the files that exist; an interruption while plotting marks the run interrupted."""
+    cfg, robot = run.cfg, run.robot
+    fell = robot is not None and robot.fallen
+    plan = _plan(run)
+    columns = _columns(run.records)
+    result = walk_metrics.summarize_walk(
+        columns,
+        ss_begin=[s.ss_begin for s in plan.steps],
+        ss_end=[s.ss_end for s in plan.steps],
+        ts=cfg.model.ts,
+        fall_time=robot.fall_time if fell else None,
+        wall_time_s=run.wall,
+        heading=run.heading,
+    )
+    result.update(_context(run, plan))
+    _mark(result, run)
+    write_json_atomic(run.out / FILES["metrics"], result)
+    if run.records:
+        try:
+            _plots(run, columns, result)
+        except KeyboardInterrupt as exc:
+            run.error = run.error or exc
+            _mark(result, run)
+        except Exception as exc:  # noqa: BLE001 - the plots are optional: say why, go on
+            warn(run.stream, f"the plots failed ({type(exc).__name__}: {exc})")
+    result["files"] = _files(run.out)
+    write_json_atomic(run.out / FILES["metrics"], result)
+    return to_json(result)
+
+
+def _mark(result: dict, run: _Walk) -> None:
+    """The outcome, and what ended the run if it did not end by itself."""
+    error = run.error
+    result["outcome"] = _outcome(error, result["fell"])
+    result.pop("error", None)
+    result.pop("interrupted_by", None)
+    if isinstance(error, KeyboardInterrupt):
+        result["interrupted_by"] = (
+            signal.Signals(error.signum).name if isinstance(error, Interrupted) else "SIGINT"
+        )
+    elif error is not None:
+        result["error"] = f"{type(error).__name__}: {error}"
+    if run.video is not None and run.video.enabled:
+        result["video_error"] = run.video.error
+
+
+def _files(out: Path) -> dict:
+    return {k: v for k, v in FILES.items() if (out / v).is_file()}
+
+
+def _plots(run: _Walk, columns: dict, result: dict) -> None:
+    from zmpwalk.engine.plots import write_plots
+
+    cfg = run.cfg
     label = f"{cfg.engine.controller}, {cfg.sensors.profile} sensors"
     foot_bias = None
     if cfg.sensors.profile == "realistic":
         foot_bias = {"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right}
-    try:
-        _write_plots(out, columns, label, result["fall_time_s"], pushes, foot_bias)
-    except Exception as plot_error:  # noqa: BLE001
-        if error is None:
-            raise
-        print(f"warning: the plots failed too ({plot_error})", file=stream)
+    write_plots(run.out, columns, label=label, fall_time=result["fall_time_s"],
+                pushes=run.pushes, foot_bias=foot_bias)  # fmt: skip
 
 
-def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_bias) -> None:
-    from zmpwalk.engine.plots import write_plots
-
-    write_plots(out, columns, label=label, fall_time=fall_time, pushes=pushes, foot_bias=foot_bias)
-
-
-def _video_writer(path: Path):
-    from zmpwalk.sim.mujoco.video import VideoWriter
-
-    return VideoWriter(path)
-
-
-def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:
+def _context(run: _Walk, plan) -> dict:
     """What ran (command, pushes, controller statistics, files, configuration)."""
-    plan = engine.plan
+    cfg, engine, rows = run.cfg, run.engine, run.records
     applied = next((c.applied for c in plan.command_clips), None)
-    stats = getattr(getattr(engine.controller, "controller", None), "stats", None)
+    controller = getattr(engine, "controller", None)
+    stats = getattr(getattr(controller, "controller", None), "stats", None)
     qp = dataclasses.asdict(stats) if dataclasses.is_dataclass(stats) else None
     statuses = [r.qp_status for r in rows]
-    files = {k: v for k, v in FILES.items() if k != "video" or video}
+    clips = [c.message() for c in plan.command_clips if c.clipped]
     return {
         "controller": cfg.engine.controller,
         "sensors": cfg.sensors.profile,
@@ -244,14 +334,14 @@ def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:
         "commanded_applied": None
         if applied is None
         else {"vx": applied[0], "vy": applied[1], "wz": applied[2]},
-        "clipped_commands": list(engine.clip_messages),
+        "clipped_commands": clips,
         "clipped_steps": sum(1 for s in plan.steps if s.clipped),
         "planned_duration_s": plan.n_samples * cfg.model.ts,
-        "pushes": [push_record(p) for p in pushes],
+        "pushes": [push_record(p) for p in run.pushes],
         "qp": qp,
         "qp_status_counts": {s: statuses.count(s) for s in sorted(set(statuses)) if s} or None,
         "log_rows": len(rows),
-        "out_dir": str(out),
-        "files": files,
+        "out_dir": str(run.out),
+        "files": _files(run.out),
         "config": config_to_mapping(cfg),
     }

@@ -1,10 +1,17 @@
-"""A time-series log that is written as the run goes, so a crash loses nothing computed."""
+"""A time-series log that is written as the run goes, so a crash loses nothing computed.
+
+The file always ends with a complete row as far as the writer can help it: when a write fails
+(a full disk), the file is cut back to the end of the last row that was completely written
+before the error is raised; a reader (:func:`read_log`) also drops a trailing row cut by a
+killed process.
+"""
 
 from __future__ import annotations
 
 import csv
 import dataclasses
 import math
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -31,8 +38,10 @@ class RunLog:
         self._fh = self.path.open("w", newline="")
         self._writer = csv.writer(self._fh)
         self._writer.writerow(self.columns)
+        self._good = 0  # file offset after the last completely written row
         self._pending = 0
         self.rows = 0
+        self.flush()
 
     def append(self, row) -> None:
         """Write a row: a mapping ``column -> value`` (missing columns NaN) or a record
@@ -60,12 +69,34 @@ class RunLog:
         return out
 
     def flush(self) -> None:
-        self._fh.flush()
+        try:
+            self._fh.flush()
+        except OSError:
+            self._cut_back()
+            raise
+        self._good = self._fh.tell()
         self._pending = 0
+
+    def _cut_back(self) -> None:
+        """After a failed write: the file back to its last complete row, the handle closed."""
+        try:
+            os.truncate(self.path, self._good)
+        except OSError:
+            pass
+        try:
+            self._fh.close()  # flushes again and may fail again: the cut above stands
+        except OSError:
+            pass
+        if not self._fh.closed:
+            self._fh.buffer.raw.close()
+        try:
+            os.truncate(self.path, self._good)
+        except OSError:
+            pass
 
     def close(self) -> None:
         if not self._fh.closed:
-            self._fh.flush()
+            self.flush()
             self._fh.close()
 
     def __enter__(self) -> RunLog:
@@ -76,11 +107,16 @@ class RunLog:
 
 
 def read_log(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a :class:`RunLog` CSV back into a dict of arrays (numeric columns as float)."""
+    """Read a :class:`RunLog` CSV back into a dict of arrays (numeric columns as float).
+
+    A last row cut short (a process killed while writing it) is left out."""
     with Path(path).open(newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader)
-        rows = list(reader)
+        text = fh.read()
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    reader = csv.reader(text.splitlines())
+    header = next(reader)
+    rows = [r for r in reader if len(r) == len(header)]
     out: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
         col = [r[j] for r in rows]

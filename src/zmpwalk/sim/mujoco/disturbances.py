@@ -4,6 +4,10 @@ A :class:`Push` is a force (any direction, world frame) applied at the torso's c
 through MuJoCo's ``xfrc_applied`` over ``[start, start + duration)``; ``duration = inf`` is the
 constant push of the paper's Fig. 14 (:func:`constant_push`). Uneven ground is a property of
 the world, see ``RobotConfig.ground``.
+
+A push is bounded to :data:`MAX_PUSH_FORCE_N` (1000 N per component, about 20 times the NAO's
+weight of 52 N; the paper's pushes are a few newtons): a larger force is no experiment on a
+robot, and from about 1e6 N MuJoCo's integration diverges.
 """
 
 from __future__ import annotations
@@ -13,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Push", "constant_push", "parse_push"]
+__all__ = ["Push", "constant_push", "parse_push", "MAX_PUSH_FORCE_N"]
+
+MAX_PUSH_FORCE_N = 1000.0  # [N] per force component
 
 
 @dataclass(frozen=True)
@@ -32,6 +38,11 @@ class Push:
         f = tuple(float(v) for v in self.force)
         if len(f) != 3 or not all(math.isfinite(v) for v in f):
             raise ValueError(f"push force must be 3 finite numbers [N], got {self.force!r}")
+        if max(abs(v) for v in f) > MAX_PUSH_FORCE_N:
+            raise ValueError(
+                f"push force must be within +-{MAX_PUSH_FORCE_N:g} N per component, got "
+                f"{self.force!r}"
+            )
         object.__setattr__(self, "force", f)
 
     @property

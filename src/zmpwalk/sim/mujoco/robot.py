@@ -33,6 +33,7 @@ from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.health import PhysicsHealth
 from zmpwalk.sim.mujoco import mjcf
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 from zmpwalk.sim.mujoco.disturbances import Push
@@ -48,6 +49,23 @@ __all__ = ["MujocoNao"]
 
 SIDES = ("left", "right")
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+# MuJoCo's warnings of a diverging simulation (it resets the state after them)
+UNSTABLE_WARNINGS = {
+    name: int(getattr(mujoco.mjtWarning, name))
+    for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+}
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warning handler: one line on stderr instead of MuJoCo's own MUJOCO_LOG.TXT in
+    the working directory (the physics health check reports instabilities itself)."""
+    try:
+        print(f"warning: MuJoCo: {message.strip()}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+mujoco.set_mju_user_warning(_mujoco_warning)
 
 
 class MujocoNao(Robot):
@@ -123,6 +141,7 @@ class MujocoNao(Robot):
         self._renderer: mujoco.Renderer | None = None
         self._camera: mujoco.MjvCamera | None = None
         self._viewer = None
+        self._health = PhysicsHealth()
         self.reset(posture)
         if viewer:
             self.open_viewer()
@@ -154,6 +173,7 @@ class MujocoNao(Robot):
         self._fallen = False
         self._fall_time: float | None = None
         self._sensor_model.reset()
+        self._health.reset(d.xpos[self._torso], self._warning_counts())
         self._capture()
 
     def add_disturbance(self, push: Push) -> None:
@@ -222,6 +242,10 @@ class MujocoNao(Robot):
         the previous tick's ``mj_forward`` for this very state (only ``ctrl`` and the applied
         forces, acceleration-stage inputs, changed since). With a viewer open (which may edit
         the state) every substep is a full ``mj_step``.
+
+        Raises :class:`~zmpwalk.sim.health.SimulationUnstable` when the physics diverged in this
+        period (:class:`~zmpwalk.sim.health.PhysicsHealth`: MuJoCo's instability warnings,
+        non-finite or exploding state, a teleported torso).
         """
         m, d = self.model, self.data
         n = self.cfg.substeps
@@ -250,6 +274,7 @@ class MujocoNao(Robot):
             opt.disableflags = flags
         mujoco.mj_forward(m, d)  # derived quantities (contacts, sensors) of the new state
         self._tick += 1
+        self._health.check(self.time, d.qpos, d.qvel, d.xpos[self._torso], self._warning_counts())
         self._capture()
         if not self._fallen and self._is_fallen():
             self._fallen = True
@@ -369,6 +394,10 @@ class MujocoNao(Robot):
             self._viewer = None
 
     # ------------------------------------------------------------ internals
+    def _warning_counts(self) -> dict[str, int]:
+        w = self.data.warning
+        return {name: int(w[i].number) for name, i in UNSTABLE_WARNINGS.items()}
+
     def _apply_pushes(self, t: float) -> None:
         total = np.zeros(3)
         for p in self._disturbances:
