@@ -150,7 +150,7 @@ def test_bad_arguments_fail_before_any_simulation(tmp_path):
     with pytest.raises(ValueError, match="Push"):
         run_walk(cfg, tmp_path / "x", pushes=["1,2,3,4"])
     (tmp_path / "file").write_text("")
-    with pytest.raises(ValueError, match="out_dir"):
+    with pytest.raises(OSError, match="not a folder"):  # the environment's (exit 4), not input
         run_walk(cfg, tmp_path / "file")
     assert not (tmp_path / "x").exists()
 

@@ -157,9 +157,7 @@ def test_a_bad_toml_key_fails_naming_the_key_and_the_file(tmp_path, capsys, no_s
 
 def test_a_bad_controller_is_refused_by_the_parser(capsys, no_simulation):
     _, calls = no_simulation
-    with pytest.raises(SystemExit) as exit_info:
-        main(["walk", "--controller", "pid"])
-    assert exit_info.value.code == 2
+    assert main(["walk", "--controller", "pid"]) == 2  # main returns argparse's status
     err = capsys.readouterr().err
     assert "--controller" in err and "pid" in err
     assert calls == []

@@ -14,7 +14,16 @@ import dataclasses
 import math
 import sys
 
-from zmpwalk.commands._options import add_config_option, add_push_option, base_config, parse_pushes
+from zmpwalk.commands._options import (
+    EXIT_HELP,
+    add_config_option,
+    add_output_options,
+    add_push_option,
+    base_config,
+    parse_pushes,
+)
+from zmpwalk.commands.walk import TERRAIN
+from zmpwalk.engine.stand import MAX_DURATION_S
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,42 +32,72 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="stand the simulated NAO in its crouched walking posture (optionally pushed)",
         description="Stand the simulated NAO under its joint servos in the crouched walking "
         "posture (CoM at model.com_height) and log its sensors; no balance control.",
+        epilog=EXIT_HELP,
     )
-    p.add_argument("--duration", type=float, default=10.0, help="simulated time [s] (default 10)")
-    p.add_argument("--out", default="runs/stand", metavar="DIR", help="output folder")
+    p.add_argument(
+        "--duration", type=float, default=10.0,
+        help=f"simulated time [s], from one control period (0.01) to {MAX_DURATION_S:g} "
+        "(default 10)",
+    )  # fmt: skip
+    add_output_options(p, None, "metrics.json, sensors.csv, cop.png, stand.mp4")
     add_push_option(p)
     p.add_argument(
         "--sensors", choices=("ideal", "realistic"), help="sensor profile (default: config's)"
     )
-    p.add_argument("--ground", choices=("flat", "uneven"), help="ground (default: config's)")
+    p.add_argument(
+        "--terrain", choices=tuple(TERRAIN),
+        help="flat ground or rough (random steps, robot.ground = uneven); default: config's",
+    )  # fmt: skip
+    p.add_argument(
+        "--ground", choices=("flat", "uneven"), help="deprecated: use --terrain (uneven = rough)"
+    )
     add_config_option(p)
     p.add_argument("--video", action="store_true", help="also write DIR/stand.mp4")
     p.add_argument("--viewer", action="store_true", help="show mujoco.viewer if a display exists")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration!r}")
+    if not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
+        raise ValueError(
+            f"--duration must be a number of seconds in (0, {MAX_DURATION_S:g}], "
+            f"got {args.duration!r}"
+        )
     pushes = parse_pushes(args.push)
     cfg = base_config(args.config)
     if args.sensors:
         sensors = dataclasses.replace(cfg.sensors, profile=args.sensors)
         cfg = dataclasses.replace(cfg, sensors=sensors)
+    ground = None if args.terrain is None else TERRAIN[args.terrain]
     if args.ground:
-        cfg = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, ground=args.ground))
+        print("zmpwalk stand: warning: --ground is deprecated, use --terrain "
+              f"{'rough' if args.ground == 'uneven' else 'flat'}", file=sys.stderr)  # fmt: skip
+        if ground is not None and ground != args.ground:
+            raise ValueError(f"--ground {args.ground} contradicts --terrain {args.terrain}")
+        ground = args.ground
+    if ground:
+        cfg = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, ground=ground))
+    if args.duration < cfg.robot.control_dt:
+        raise ValueError(
+            f"--duration must be at least one control period (robot.control_dt = "
+            f"{cfg.robot.control_dt:g} s), got {args.duration!r}"
+        )
+    from zmpwalk.engine.run import new_run_dir
     from zmpwalk.engine.stand import run_stand
 
+    out = args.out or str(new_run_dir("stand"))
     metrics = run_stand(
-        cfg, args.out, args.duration, pushes, video=args.video, viewer=args.viewer,
-        progress=not args.no_progress, stream=sys.stderr,
+        cfg, out, args.duration, pushes, video=args.video, viewer=args.viewer,
+        progress=not args.no_progress, stream=sys.stderr, overwrite=args.overwrite,
     )  # fmt: skip
     result = f"FELL at {metrics['fall_time_s']:.2f} s" if metrics["fell"] else "stood"
     print(
         f"{result} for "
         f"{metrics['duration_s']:.2f} s (real-time x{metrics['realtime_factor']:.1f}); "
-        f"wrote {args.out}/",
+        f"wrote {out}/",
         file=sys.stderr,
     )
+    if metrics.get("video_error"):
+        print(f"zmpwalk stand: error: no video: {metrics['video_error']}", file=sys.stderr)
+        return 4
     return 0

@@ -34,7 +34,7 @@ import numpy as np
 __all__ = [
     "OUTCOMES", "to_json", "push_record", "write_json_atomic", "atomic_path", "claim_run_dir",
     "RunDirError", "Interrupted", "interrupts_handled", "signals_deferred", "ProgressBar",
-    "OptionalVideo", "warn",
+    "OptionalVideo", "warn", "outcome_of",
 ]  # fmt: skip
 
 OUTCOMES = ("completed", "fell", "interrupted", "sim_unstable", "error")
@@ -193,6 +193,19 @@ def to_json(value):
     if isinstance(value, (float, np.floating)):
         return float(value) if math.isfinite(value) else None
     return value
+
+
+def outcome_of(error: BaseException | None, fell: bool) -> str:
+    """The outcome (:data:`OUTCOMES`) of a run that ended by ``error`` (None: by itself)."""
+    from zmpwalk.sim.health import SimulationUnstable
+
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted"
+    if isinstance(error, SimulationUnstable):
+        return "sim_unstable"
+    if error is not None:
+        return "error"
+    return "fell" if fell else "completed"
 
 
 def warn(stream: TextIO, text: str) -> None:

@@ -45,14 +45,15 @@ from zmpwalk.engine.harness import (
     ProgressBar,
     RunDirError,
     claim_run_dir,
+    outcome_of,
     push_record,
+    signals_deferred,
     to_json,
     warn,
     write_json_atomic,
 )
 from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
-from zmpwalk.sim.health import SimulationUnstable
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -108,7 +109,9 @@ def _start(cfg: Config, pushes: tuple[Push, ...]):
     """The simulated NAO standing in the start posture and the walk engine driving it."""
     from zmpwalk.engine.walk import WalkEngine, standing_posture
     from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    with signals_deferred():  # a signal inside an extension's import turns into an ImportError
+        from zmpwalk.sim.mujoco.robot import MujocoNao
 
     q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
     robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
@@ -233,16 +236,6 @@ def _close(run: _Walk) -> None:
             pass
 
 
-def _outcome(error: BaseException | None, fell: bool) -> str:
-    if isinstance(error, KeyboardInterrupt):
-        return "interrupted"
-    if isinstance(error, SimulationUnstable):
-        return "sim_unstable"
-    if error is not None:
-        return "error"
-    return "fell" if fell else "completed"
-
-
 def _plan(run: _Walk):
     if run.engine is not None:
         return run.engine.plan
@@ -288,7 +281,7 @@ def _finish(run: _Walk) -> dict:
 def _mark(result: dict, run: _Walk) -> None:
     """The outcome, and what ended the run if it did not end by itself."""
     error = run.error
-    result["outcome"] = _outcome(error, result["fell"])
+    result["outcome"] = outcome_of(error, result["fell"])
     result.pop("error", None)
     result.pop("interrupted_by", None)
     if isinstance(error, KeyboardInterrupt):

@@ -11,12 +11,12 @@ simulated time, optionally pushed on the torso, and writes to ``out_dir``:
 - ``cop.png``: the FSR centre of pressure against the true one;
 - ``stand.mp4`` with ``video=True``.
 
-The run stops :data:`STOP_AFTER_FALL_S` after a fall.
+The run stops :data:`STOP_AFTER_FALL_S` after a fall. The duration is bounded to
+:data:`MAX_DURATION_S`; ``metrics.json`` carries ``"outcome"`` as a walk's.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -25,11 +25,23 @@ from typing import TextIO
 import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
-from zmpwalk.engine.harness import ProgressBar, push_record, to_json
+from zmpwalk.engine.harness import (
+    OptionalVideo,
+    ProgressBar,
+    claim_run_dir,
+    outcome_of,
+    push_record,
+    signals_deferred,
+    to_json,
+    warn,
+    write_json_atomic,
+)
+from zmpwalk.nao.posture import crouch_posture
 
-__all__ = ["run_stand", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS"]
+__all__ = ["run_stand", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS", "MAX_DURATION_S"]
 
 STOP_AFTER_FALL_S = 0.5
+MAX_DURATION_S = 600.0  # [s] of simulated standing (the log is kept in memory: 60000 rows)
 
 CSV_COLUMNS = (
     "t",
@@ -75,92 +87,122 @@ def run_stand(
     viewer: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    overwrite: bool = False,
 ) -> dict:
     """Stand the simulated NAO for ``duration`` simulated seconds; returns the metrics.
 
     Args:
         cfg: the configuration (``model.com_height``, ``robot``, ``sensors``).
-        out_dir: output folder (created).
-        duration: simulated time [s].
+        out_dir: output folder (created; refused if it holds another run, unless ``overwrite``).
+        duration: simulated time [s], from one control period to :data:`MAX_DURATION_S`.
         pushes: :class:`~zmpwalk.sim.mujoco.disturbances.Push` objects on the torso.
         video: also write ``stand.mp4``; viewer: show ``mujoco.viewer`` if a display exists.
         progress: draw a progress bar on ``stream`` (default ``sys.stderr``).
-    """
-    from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
 
+    ``metrics.json`` is written however the run ends, with ``"outcome"`` as a walk's
+    (:func:`zmpwalk.engine.run.run_walk`); an interruption, an unstable simulation or an error
+    is raised after it.
+    """
+    dt = cfg.robot.control_dt
+    if not (isinstance(duration, (int, float)) and dt <= duration <= MAX_DURATION_S):
+        raise ValueError(
+            f"--duration must be a number of seconds from {dt:g} (one control period) to "
+            f"{MAX_DURATION_S:g}, got {duration!r}"
+        )
     stream = sys.stderr if stream is None else stream
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim_run_dir(Path(out_dir), overwrite)
     pushes = tuple(pushes)
     posture = crouch_posture(cfg.model.com_height)
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=posture, disturbances=pushes, viewer=viewer)
-    writer = None
-    if video:
-        from zmpwalk.sim.mujoco.video import VideoWriter
-
-        writer = VideoWriter(out / "stand.mp4")
-    n_ticks = int(round(duration / robot.control_dt))
-    bar = ProgressBar(n_ticks, "stand", stream, enabled=progress)
+    rows = np.full((int(round(duration / dt)), len(CSV_COLUMNS)), np.nan)
+    state = {"robot": None, "ticks": 0, "wall_physics": 0.0, "error": None}
     t_start = time.perf_counter()
-    rows, wall_physics = _hold(robot, posture, n_ticks, out / "sensors.csv", writer, bar, stream)
+    film = OptionalVideo(out / "stand.mp4", stream, enabled=video)
+    try:
+        with signals_deferred():  # a signal inside an extension's import: an ImportError
+            from zmpwalk.sim.mujoco.robot import MujocoNao
+
+        state["robot"] = robot = MujocoNao(
+            cfg.robot, cfg.sensors, posture=posture, disturbances=pushes, viewer=viewer
+        )
+        bar = ProgressBar(len(rows), "stand", stream, enabled=progress)
+        try:
+            _hold(robot, posture, rows, out / "sensors.csv", film, bar, stream, state)
+        finally:
+            bar.close("fell" if robot.fallen else "")
+    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        state["error"] = exc
     wall = time.perf_counter() - t_start
-    bar.close("fell" if robot.fallen else "")
-    if writer is not None:
-        writer.close()
-    robot.close()
-    metrics = _metrics(cfg, robot, np.array(rows), posture, pushes, duration, wall, wall_physics)
-    (out / "metrics.json").write_text(
-        json.dumps(to_json(metrics), indent=2, allow_nan=False) + "\n"
-    )
-    data = np.array(rows)
-    t = data[:, _COL["t"]]
-    true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
-    fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
-    _plot(out / "cop.png", t, fsr_zmp, true_zmp, robot.fall_time, pushes)
-    return metrics
+    film.close()
+    if state["robot"] is not None:
+        state["robot"].close()
+    data = rows[: state["ticks"]]
+    metrics = _metrics(cfg, state, data, posture, pushes, duration, wall)
+    metrics["outcome"] = outcome_of(state["error"], metrics["fell"])
+    if state["error"] is not None:
+        metrics["error"] = f"{type(state['error']).__name__}: {state['error']}"
+    if video:
+        metrics["video_error"] = film.error
+    write_json_atomic(out / "metrics.json", metrics)
+    if len(data):
+        t = data[:, _COL["t"]]
+        true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
+        fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
+        fall_time = metrics["fall_time_s"]
+        try:
+            _plot(out / "cop.png", t, fsr_zmp, true_zmp, fall_time, pushes)
+        except Exception as exc:  # noqa: BLE001 - the plot is optional
+            warn(stream, f"the plot failed ({type(exc).__name__}: {exc})")
+    metrics["files"] = [n for n in ("metrics.json", "sensors.csv", "cop.png", "stand.mp4")
+                        if (out / n).is_file()]  # fmt: skip
+    write_json_atomic(out / "metrics.json", metrics)
+    if state["error"] is not None:
+        raise state["error"]
+    return to_json(metrics)
 
 
-def _hold(robot, posture, n_ticks: int, csv_path: Path, writer, bar, stream):
-    """Command the posture every tick, log a row per tick; returns ``(rows, physics wall time)``."""
-    rows: list[list[float]] = []
+def _hold(robot, posture, rows, csv_path: Path, film, bar, stream, state) -> None:
+    """Command the posture every tick, log a row per tick into ``rows`` (and the CSV);
+    ``state`` counts the ticks done and the physics' wall time."""
     stop_tick = None
-    wall_physics = 0.0
     with csv_path.open("w", buffering=1) as csv:
         csv.write(",".join(CSV_COLUMNS) + "\n")
-        for tick in range(n_ticks):
+        for tick in range(len(rows)):
             row = _row(robot)
-            rows.append(row)
             csv.write(",".join(f"{v:.6g}" for v in row) + "\n")
-            if writer is not None:
-                writer.capture(robot)
+            rows[tick] = row
+            state["ticks"] = tick + 1
+            film.capture(robot)
             robot.command(posture)
             t0 = time.perf_counter()
             robot.step()
-            wall_physics += time.perf_counter() - t0
+            state["wall_physics"] += time.perf_counter() - t0
             if robot.fallen and stop_tick is None:
                 stop_tick = tick + int(round(STOP_AFTER_FALL_S / robot.control_dt))
-                print(f"  fell at t = {robot.fall_time:.2f} s", file=stream)
+                warn(stream, f"fell at t = {robot.fall_time:.2f} s")
             if stop_tick is not None and tick >= stop_tick:
                 break
             bar.update(tick + 1, f"torso z {row[_COL['torso_z']]:.3f} m")
-    return rows, wall_physics
 
 
-def _metrics(cfg, robot, data, posture, pushes, duration, wall, wall_physics) -> dict:
+def _metrics(cfg, state, data, posture, pushes, duration, wall) -> dict:
     from zmpwalk.nao import description as nao
 
+    robot = state["robot"]
+    fell = robot is not None and robot.fallen
+    sim_time = 0.0 if robot is None else float(robot.time)
     t = data[:, _COL["t"]]
     true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
     fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
-    upright = t < robot.fall_time if robot.fallen else np.ones(len(t), dtype=bool)
+    upright = t < robot.fall_time if fell else np.ones(len(t), dtype=bool)
+    physics = state["wall_physics"]
     return {
-        "fell": bool(robot.fallen),
-        "fall_time_s": robot.fall_time,
-        "duration_s": float(robot.time),
+        "fell": bool(fell),
+        "fall_time_s": robot.fall_time if fell else None,
+        "duration_s": sim_time,
         "requested_duration_s": float(duration),
-        "realtime_factor": float(robot.time / wall),
-        "realtime_factor_step_only": float(robot.time / wall_physics),
+        "ticks": int(len(data)),
+        "realtime_factor": float(sim_time / wall) if wall > 0 and sim_time > 0 else None,
+        "realtime_factor_step_only": float(sim_time / physics) if physics > 0 else None,
         "wall_time_s": float(wall),
         "sensors": cfg.sensors.profile,
         "ground": cfg.robot.ground,
@@ -169,7 +211,9 @@ def _metrics(cfg, robot, data, posture, pushes, duration, wall, wall_physics) ->
         "cop_true_world": _stats(true_zmp[upright]),
         "cop_fsr_world": _stats(fsr_zmp[upright]),
         "cop_fsr_minus_true": _stats((fsr_zmp - true_zmp)[upright]),
-        "com_height_mean_m": float(np.mean(data[upright, _COL["com_z"]])),
+        "com_height_mean_m": float(np.mean(data[upright, _COL["com_z"]]))
+        if np.any(upright)
+        else None,
         "crouch_posture_rad": {
             n: float(posture[i]) for i, n in enumerate(nao.JOINT_NAMES) if n[1:] in LEG_JOINTS
         },
