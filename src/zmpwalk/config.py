@@ -24,6 +24,8 @@ from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 
 __all__ = ["Config", "ConfigError", "load_config", "config_from_mapping", "config_to_mapping"]
 
+MAX_CONFIG_BYTES = 1 << 20  # a configuration is a few kB
+
 
 @section
 class Config:
@@ -50,11 +52,28 @@ def load_config(path: str | Path) -> Config:
     path = Path(path)
     try:
         with path.open("rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_CONFIG_BYTES + 1)  # bounded: /dev/zero must not hang the CLI
     except FileNotFoundError:
         raise ConfigError(f"config file not found: {path}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a folder, not a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_CONFIG_BYTES} bytes, not a configuration")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); TOML files are "
+            "UTF-8 (a binary or UTF-16 file cannot be read)"
+        ) from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not a configuration (nested too deeply)") from None
     return config_from_mapping(data)
 
 

@@ -174,7 +174,10 @@ def format_summary(m: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
+    from zmpwalk.engine.checks import check_design
     from zmpwalk.engine.run import new_run_dir, run_walk
+
+    check_design(cfg)  # a configuration that admits no design: exit 2 naming the key
 
     out = Path(args.out) if args.out else new_run_dir("walk")
     metrics = run_walk(

@@ -48,6 +48,7 @@ DEFAULT_R = 1e-5
 
 #: A closed loop whose spectral radius reaches this is rejected as not (robustly) stable.
 STABILITY_LIMIT = 1.0 - 1e-9
+LARGE_R = 1e-3  # above this a failing stability check means r is too large (docs/lmpc.md)
 
 
 def validate_model(model) -> None:
@@ -192,11 +193,17 @@ class LaguerreMPC:
         self.closed_loop = closed_loop_matrix(self.Ae, self.be, self.kx)
         self.spectral_radius = float(np.max(np.abs(np.linalg.eigvals(self.closed_loop))))
         if not self.spectral_radius < STABILITY_LIMIT:
+            # a tiny r makes the loop too aggressive; a large one leaves the ZMP uncontrolled
+            advice = (
+                "decrease r (this weight leaves the ZMP error uncontrolled)"
+                if self.r >= LARGE_R
+                else "increase r, or increase alpha or n"
+            )
             raise ValueError(
                 f"r={self.r:g}, alpha={self.alpha:g}, n={self.n}, horizon={self.horizon} give an "
                 f"unstable closed loop on the nominal model (spectral radius "
-                f"{self.spectral_radius:.6f} >= 1): increase r, or increase alpha or n "
-                "(see docs/lmpc.md for the stable range)"
+                f"{self.spectral_radius:.6f} >= 1): {advice} (see docs/lmpc.md for the stable "
+                "range)"
             )
         # Delta u = kz . zref[1:] - kdx . (x - x_prev) - kzz * c . x
         #         = kz . zref[1:] - k_now . x + kdx . x_prev

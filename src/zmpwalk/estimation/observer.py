@@ -99,7 +99,9 @@ class _PredictorObserver:
         try:
             self.gain = dual_lqr_observer_gain(phi, c_m, q, r)
         except (np.linalg.LinAlgError, ValueError) as exc:
-            raise ValueError(f"q: no stabilising observer gain for this Q ({exc})") from None
+            raise ValueError(
+                f"no stabilising observer gain for these weights (q and r; {exc})"
+            ) from None
         self.error_matrix = a - self.gain @ c_m
         rho = spectral_radius(self.error_matrix)
         if rho >= 1.0 and phi is a:  # cannot happen for a design on A; guard anyway

@@ -10,7 +10,11 @@ class ModelConfig:
     """Cart-and-Table model parameters (eqs. 1-3)."""
 
     ts: float = param(0.01, gt=0.0, le=0.1, doc="sampling period Ts [s] (paper: 10 ms)")
-    com_height: float = param(0.26, gt=0.0, le=2.0, doc="CoM height hc [m] (NAO: ~0.26 m)")
+    com_height: float = param(
+        0.26, ge=0.206, le=0.273,
+        doc="CoM height hc [m] (NAO: ~0.26 m; the simulated NAO stands in the walk stance from "
+        "0.206 to 0.273 m, its joint limits)",
+    )  # fmt: skip
     gravity: float = param(9.81, gt=0.0, doc="gravity g [m/s^2]")
 
 
