@@ -26,7 +26,6 @@ The folder must not hold another run (:func:`~zmpwalk.engine.harness.claim_run_d
 from __future__ import annotations
 
 import dataclasses
-import math
 import signal
 import sys
 import time
@@ -54,6 +53,7 @@ from zmpwalk.engine.harness import (
 )
 from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
+from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
@@ -74,14 +74,11 @@ def new_run_dir(prefix: str = "walk", root: str | Path = "runs") -> Path:
     return path
 
 
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(rot[1, 0], rot[0, 0])
 
 
 def _heading(truth) -> float:
     """Mean yaw of the true feet [rad] (the initial walking direction)."""
-    a, b = _yaw(truth.foot_rot_left), _yaw(truth.foot_rot_right)
-    return a + 0.5 * math.remainder(b - a, 2 * math.pi)
+    return mean_angle(yaw_of(truth.foot_rot_left), yaw_of(truth.foot_rot_right))
 
 
 def _columns(records: list[TickRecord]) -> dict[str, np.ndarray]:
