@@ -153,7 +153,7 @@ def main(argv=None) -> int:
                 data["robot"].update(robot[0], ground_seed=seed)
             cfg = config_from_mapping(data)
             folder = Path("runs/walks") / f"{len(results):03d}"
-            m = run_walk(cfg, folder, progress=False)
+            m = run_walk(cfg, folder, progress=False, overwrite=True)  # this script owns it
             row = {"case": name, "seed": seed, **{k: m.get(k) for k in KEYS}}
             results.append(row)
             out_path.write_text(json.dumps(results, indent=1) + "\n")  # as it goes

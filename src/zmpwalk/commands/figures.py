@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from zmpwalk.engine.harness import RunDirError, atomic_path
 from zmpwalk.figures import FIGURES
 
 
@@ -18,7 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="make the paper's figures from zmpwalk's own runs",
         description="Write the paper's figures as PNG files and the numbers behind them as "
         "DIR/figures.json (rewritten after every figure, so an interrupted run keeps its results). "
-        f"Figures: {', '.join(FIGURES)}.",
+        f"Figures: {', '.join(FIGURES)}. Exit status: 0 done, 2 bad option, 4 output not "
+        "writable, 130/143 interrupted.",
     )
     p.add_argument(
         "--out", default="figures", metavar="DIR", help="output folder (default: figures)"
@@ -33,15 +35,27 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     names = list(FIGURES)
-    if args.only:
+    if args.only is not None:
         names = [n.strip() for n in args.only.split(",") if n.strip()]
+        if not names:
+            raise ValueError(
+                f"--only {args.only!r} names no figure (comma-separated, from: "
+                f"{', '.join(FIGURES)})"
+            )
         unknown = [n for n in names if n not in FIGURES]
         if unknown:
             raise ValueError(
                 f"--only: unknown figure {unknown[0]!r} (allowed: {', '.join(FIGURES)})"
             )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunDirError(
+            f"--out {str(out)!r}: cannot create the folder ({exc.strerror})"
+        ) from None
     summary_path = out / "figures.json"
     summary: dict = {}
     if summary_path.exists():
@@ -54,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"[{i}/{len(names)}] {name} ...", end=" ", flush=True, file=sys.stderr)
         module = importlib.import_module(FIGURES[name])
         summary[name] = module.make(out)
-        summary_path.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+        with atomic_path(summary_path) as tmp:  # never a half-written figures.json
+            tmp.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
         print(
             f"done in {time.perf_counter() - t0:.1f} s -> {out / (name + '.png')}", file=sys.stderr
         )

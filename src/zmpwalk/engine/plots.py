@@ -20,6 +20,8 @@ from zmpwalk.gait.plan import Phase
 
 __all__ = ["plot_zmp_axis", "plot_bias", "write_plots", "phase_spans"]
 
+BIAS_REACH_MM = 30.0  # Fig. 13 shows the estimate up to 30 mm beyond the injected bias
+
 _PHASE_COLOURS = {int(Phase.LEFT_SUPPORT): "#4c72b0", int(Phase.RIGHT_SUPPORT): "#dd8452"}
 _PHASE_LABELS = {int(Phase.LEFT_SUPPORT): "left support", int(Phase.RIGHT_SUPPORT): "right support"}
 
@@ -154,10 +156,11 @@ def plot_zmp_axis(
     return path
 
 
-def _robust_ylim(ax, always: Sequence, clipped: Sequence) -> None:
+def _robust_ylim(ax, always: Sequence, clipped: Sequence, min_reach: float = 0.03) -> None:
     """Y range that shows ``always`` in full and ``clipped`` up to its 0.5-99.5 % quantiles,
-    at most 3/4 of the span of ``always`` (3 cm at least) beyond it (a fall or a diverging
-    estimate would otherwise squash the walk into a line; such curves leave the frame)."""
+    at most 3/4 of the span of ``always`` (``min_reach`` at least, in the plot's unit: 3 cm)
+    beyond it (a fall or a diverging estimate would otherwise squash the walk into a line; such
+    curves leave the frame)."""
 
     def finite(arr) -> np.ndarray:
         v = np.asarray(arr, dtype=float)
@@ -172,7 +175,7 @@ def _robust_ylim(ax, always: Sequence, clipped: Sequence) -> None:
     a, b = min(lo), max(hi)
     if base:
         a0, b0 = min(v.min() for v in base), max(v.max() for v in base)
-        reach = max(0.75 * (b0 - a0), 0.03)
+        reach = max(0.75 * (b0 - a0), min_reach)
         a, b = max(a, a0 - reach), min(b, b0 + reach)
     pad = 0.06 * (b - a) if b > a else 0.01
     ax.set_ylim(a - pad, b + pad)
@@ -229,7 +232,8 @@ def plot_bias(
             )
             shown.append(model)
         _decorate(ax, spans, fall_time, pushes, legend=(k == 0))
-        _robust_ylim(ax, shown[1:], [mm])
+        upright = mm if fall_time is None else mm[t < fall_time]
+        _robust_ylim(ax, [*shown[1:], upright], [mm], min_reach=BIAS_REACH_MM)
         ax.set_ylabel(f"ZMP bias {axis} [mm]")
     _legend_above(axes[0])
     fig.suptitle(title or "Estimated ZMP bias (augmented observer, eq. 39)", fontsize=12)

@@ -56,7 +56,7 @@ def _summary(m: dict) -> dict:
 
 def _run(out: Path, name: str, cfg: Config, pushes=()) -> tuple[dict, dict]:
     folder = out / "runs" / name
-    metrics = run_walk(cfg, folder, pushes=pushes, progress=False)
+    metrics = run_walk(cfg, folder, pushes=pushes, progress=False, overwrite=True)  # figures own it
     return metrics, read_log(folder / "log.csv")
 
 
