@@ -66,6 +66,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    for arg in argv:  # argparse turns "--opt=--" into a list instead of refusing it
+        if arg.startswith("--") and arg.endswith("=--"):
+            _say(f"zmpwalk: error: argument {arg[:-3]}: expected a value, got '--'")
+            return 2
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # usage errors (2), --help and --version (0)

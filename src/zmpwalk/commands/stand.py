@@ -85,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
     from zmpwalk.engine.run import new_run_dir
     from zmpwalk.engine.stand import run_stand
 
-    out = args.out or str(new_run_dir("stand"))
+    if args.out is not None and not args.out.strip():
+        raise ValueError("--out must name a folder, got ''")
+    out = args.out if args.out is not None else str(new_run_dir("stand"))
     metrics = run_stand(
         cfg, out, args.duration, pushes, video=args.video, viewer=args.viewer,
         progress=not args.no_progress, stream=sys.stderr, overwrite=args.overwrite,

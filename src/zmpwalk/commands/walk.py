@@ -77,6 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_config_option(p)
     add_output_options(p, None, "metrics.json, log.csv, plots, walk.mp4")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
+    p.add_argument("--no-plots", action="store_true", help="no plots (faster; e.g. campaigns)")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
     p.add_argument(
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
@@ -179,10 +180,12 @@ def run(args: argparse.Namespace) -> int:
 
     check_design(cfg)  # a configuration that admits no design: exit 2 naming the key
 
-    out = Path(args.out) if args.out else new_run_dir("walk")
+    out = Path(args.out) if args.out is not None else new_run_dir("walk")
+    if not str(args.out if args.out is not None else out).strip():
+        raise ValueError("--out must name a folder, got ''")
     metrics = run_walk(
         cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
-        stream=sys.stderr, overwrite=args.overwrite,
+        stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots,
     )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:

@@ -135,6 +135,7 @@ class _Walk:
     heading: float = 0.0
     wall: float = 0.0
     video: OptionalVideo | None = None
+    plots: bool = True
 
 
 def run_walk(
@@ -145,6 +146,7 @@ def run_walk(
     progress: bool = True,
     stream: TextIO | None = None,
     overwrite: bool = False,
+    plots: bool = True,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
@@ -158,6 +160,7 @@ def run_walk(
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
         overwrite: replace another run's files in ``out_dir`` (else refused).
+        plots: write the plots (``zmp_x.png``, ``zmp_y.png``, ``bias.png``).
 
     Returns:
         The metrics (as written to ``metrics.json``), ``outcome`` "completed" or "fell".
@@ -173,7 +176,7 @@ def run_walk(
     pushes = _check_arguments(cfg, pushes, out)
     stream = sys.stderr if stream is None else stream
     claim_run_dir(out, overwrite)
-    run = _Walk(cfg, out, pushes, stream)
+    run = _Walk(cfg, out, pushes, stream, plots=plots)
     t_start = time.perf_counter()
     try:
         run.engine, run.robot = _start(cfg, pushes)
@@ -262,7 +265,7 @@ def _finish(run: _Walk) -> dict:
     result.update(_context(run, plan))
     _mark(result, run)
     write_json_atomic(run.out / FILES["metrics"], result)
-    if run.records:
+    if run.records and run.plots:
         try:
             _plots(run, columns, result)
         except KeyboardInterrupt as exc:

@@ -74,6 +74,13 @@ class GaitConfig:
     max_step_theta: float = param(
         0.4, ge=0.0, le=1.0, doc="max turn of the swing foot vs the support foot [rad]"
     )
+    max_turn_rate: float = param(
+        0.45,
+        ge=0.0,
+        le=3.0,
+        doc="max turn rate command wz [rad/s]: the fastest turn the default walk survives "
+        "(docs/walking.md; the step limit alone would allow max_step_theta / (2 step period))",
+    )
     sole_gap: float = param(
         0.005, ge=0.0, le=0.05, doc="min clearance between the two sole rectangles [m]"
     )

@@ -171,14 +171,15 @@ def command_limits(cfg: GaitConfig) -> dict[str, float]:
     """Largest walk command the stepping rule can follow within the step limits.
 
     With step period ``T``: ``vx in [-max_step_x_backward / T, max_step_x / T]``,
-    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``, ``|wz| <= max_step_theta / (2 T)``.
+    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``,
+    ``|wz| <= min(max_step_theta / (2 T), max_turn_rate)`` (the rate the walk survives).
     """
     period = cfg.step_period_s
     return {
         "vx_max": cfg.max_step_x / period,
         "vx_min": -cfg.max_step_x_backward / period,
         "vy_max": (cfg.max_feet_separation - cfg.feet_separation) / (2.0 * period),
-        "wz_max": cfg.max_step_theta / (2.0 * period),
+        "wz_max": min(cfg.max_step_theta / (2.0 * period), cfg.max_turn_rate),
     }
 
 
