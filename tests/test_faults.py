@@ -235,6 +235,18 @@ def test_a_full_disk_leaves_no_truncated_metrics_and_no_cut_log_row(tmp_path):
     assert {len(line.split(",")) for line in lines[:-1]} == {len(lines[0].split(","))}
 
 
+@pytest.mark.skipif(not _can_mount(), reason="needs a private mount namespace (root)")
+def test_a_read_only_disk_is_an_environment_error(tmp_path):
+    disk = tmp_path / "ro"
+    disk.mkdir()
+    script = f'mount -t tmpfs -o ro tmpfs "{disk}" && exec "$@"'
+    cmd = ["unshare", "-m", "sh", "-c", script, "sh", sys.executable, "-m", "zmpwalk.cli",
+           "walk", *SHORT, "--out", str(disk / "w")]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=240)
+    assert proc.returncode == 4 and "Read-only" in proc.stderr and no_traceback(proc.stderr)
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
 # ---------------------------------------------------------------- 5. optional outputs degrade
 @pytest.mark.slow
 def test_a_missing_renderer_costs_the_video_not_the_walk(tmp_path):

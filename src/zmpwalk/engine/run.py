@@ -175,10 +175,13 @@ def run_walk(
     out = Path(out_dir)
     pushes = _check_arguments(cfg, pushes, out)
     stream = sys.stderr if stream is None else stream
-    claim_run_dir(out, overwrite)
     run = _Walk(cfg, out, pushes, stream, plots=plots)
     t_start = time.perf_counter()
+    claimed = False
     try:
+        with signals_deferred():  # once the folder is ours, any end writes its metrics
+            claim_run_dir(out, overwrite)
+            claimed = True
         run.engine, run.robot = _start(cfg, pushes)
         for message in run.engine.clip_messages:
             warn(stream, message)
@@ -186,6 +189,8 @@ def run_walk(
         run.video = OptionalVideo(out / FILES["video"], stream, enabled=video)
         _drive(run, progress)
     except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        if not claimed:
+            raise
         run.error = exc
     run.wall = time.perf_counter() - t_start
     _close(run)

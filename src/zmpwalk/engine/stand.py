@@ -110,14 +110,19 @@ def run_stand(
             f"{MAX_DURATION_S:g}, got {duration!r}"
         )
     stream = sys.stderr if stream is None else stream
-    out = claim_run_dir(Path(out_dir), overwrite)
+    out = Path(out_dir)
     pushes = tuple(pushes)
     posture = crouch_posture(cfg.model.com_height)
     rows = np.full((int(round(duration / dt)), len(CSV_COLUMNS)), np.nan)
     state = {"robot": None, "ticks": 0, "wall_physics": 0.0, "error": None}
     t_start = time.perf_counter()
-    film = OptionalVideo(out / "stand.mp4", stream, enabled=video)
+    film = OptionalVideo(out / "stand.mp4", stream, enabled=False)
+    claimed = False
     try:
+        with signals_deferred():  # once the folder is ours, any end writes its metrics
+            claim_run_dir(out, overwrite)
+            claimed = True
+        film = OptionalVideo(out / "stand.mp4", stream, enabled=video)
         with signals_deferred():  # a signal inside an extension's import: an ImportError
             from zmpwalk.sim.mujoco.robot import MujocoNao
 
@@ -130,6 +135,8 @@ def run_stand(
         finally:
             bar.close("fell" if robot.fallen else "")
     except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        if not claimed:
+            raise
         state["error"] = exc
     wall = time.perf_counter() - t_start
     film.close()
