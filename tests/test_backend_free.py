@@ -74,8 +74,8 @@ def test_walk_engine_ticks_on_a_scripted_robot():
     engine = WalkEngine(cfg, robot, q0)
     rows = [engine.tick() for _ in range(300)]  # 3 s: stand, shift, the first steps
     assert robot.commands == 300
-    ref = np.array([[r["zmp_ref_x"], r["zmp_ref_y"]] for r in rows])
-    cmd = np.array([[r["com_cmd_x"], r["com_cmd_y"]] for r in rows])
+    ref = np.array([[r.zmp_ref_x, r.zmp_ref_y] for r in rows])  # TickRecord fields
+    cmd = np.array([[r.com_cmd_x, r.com_cmd_y] for r in rows])
     assert np.all(np.isfinite(cmd))
     assert ref[-1, 0] > 0.05  # the plan walks forward...
     assert cmd[-1, 0] > 0.5 * ref[-1, 0]  # ...and the commanded CoM goes with it
