@@ -1,20 +1,19 @@
 """Killing a 30-step walk at random moments leaves a consistent folder (issue 16).
 
-20 trials each of SIGINT, SIGTERM and SIGKILL, four walks at a time, each killed at a random
-moment within its first seconds after it claimed its folder (the folder of an earlier run,
-taken over with --overwrite). After SIGINT/SIGTERM ``metrics.json`` is complete and says
-``interrupted`` with the true number of steps (those landed before the last logged tick), the
-exit status is 130/143; after SIGKILL ``log.csv`` parses to its last complete row and the
-earlier run's ``metrics.json`` is gone.
+20 trials each of SIGINT, SIGTERM and SIGKILL (``tests/kill_driver.py`` forks each walk from a
+process that imported zmpwalk once, so a trial costs the walk, not the interpreter's start; the
+three signals run side by side). Each walk takes over the folder of an earlier run
+(``--overwrite``) and is killed at a random moment within its first seconds after that. After
+SIGINT/SIGTERM ``metrics.json`` is complete and says ``interrupted`` with the true number of
+steps (those landed before the last logged tick) and the exit status is 130/143; after SIGKILL
+``log.csv`` parses to its last complete row and the earlier run's ``metrics.json`` is gone.
 """
 
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -24,11 +23,9 @@ from zmpwalk.engine.runlog import read_log
 from zmpwalk.gait.plan import FootstepPlanner
 
 TRIALS = 20
-PARALLEL = 4
 MAX_DELAY_S = 2.0
+DRIVER = Path(__file__).with_name("kill_driver.py")
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "MPLBACKEND": "Agg"}
-ARGV = ["walk", "--steps", "30", "--no-progress", "--no-plots", "--sensors", "ideal",
-        "--overwrite"]  # fmt: skip
 
 
 def _landings() -> list[float]:
@@ -38,72 +35,52 @@ def _landings() -> list[float]:
     return [s.ss_end * cfg.model.ts for s in plan.steps]
 
 
-def _stale_run(folder: Path) -> None:
-    folder.mkdir(parents=True)
-    (folder / "metrics.json").write_text(json.dumps({"outcome": "completed", "stale": True}))
-    (folder / "log.csv").write_text("t\n0\n")
-
-
-def _start(folder: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "zmpwalk.cli", *ARGV, "--out", str(folder)],
-        env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-
-
-def _claimed(folder: Path) -> bool:
-    """The run took the folder over: the stale files are gone (the new log may exist)."""
-    return not (folder / "metrics.json").exists()
-
-
-def _kill_when_claimed(proc, folder: Path, sig: int, delay: float) -> None:
-    deadline = time.monotonic() + 60
-    while not _claimed(folder) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    time.sleep(delay)
-    if proc.poll() is None:
-        proc.send_signal(sig)
-
-
-def _check(folder: Path, proc: subprocess.Popen, sig: int, err: str, landings) -> None:
+def _check(trial: dict, sig: int, landings) -> str:
+    """Check one killed walk's folder; returns its outcome ("" after SIGKILL)."""
+    folder, code, err = Path(trial["folder"]), trial["code"], trial["stderr"]
     assert "Traceback" not in err, err
     log_path = folder / "log.csv"
-    log = read_log(log_path) if log_path.exists() else {"t": [], "t_truth": []}
     lines = log_path.read_text().splitlines() if log_path.exists() else []
+    log = read_log(log_path) if lines else {"t": [], "t_truth": []}
     if lines:
         width = len(lines[0].split(","))
         complete = [line for line in lines[1:] if len(line.split(",")) == width]
         assert len(log["t"]) == len(complete) >= len(lines) - 2  # at most the last row cut
     if sig == signal.SIGKILL:
+        assert code == -signal.SIGKILL or code == 0
         if (folder / "metrics.json").exists():  # only if the walk ended before the kill
             assert "stale" not in json.loads((folder / "metrics.json").read_text())
-        return
+        return ""
     m = json.loads((folder / "metrics.json").read_text())
     assert "stale" not in m
-    t_end = float(log["t_truth"][-1]) if len(log["t"]) else 0.0
-    true_steps = sum(1 for t in landings if t <= t_end + 1e-9)
     if m["outcome"] == "completed":  # the kill came after the walk ended
         assert m["steps_completed"] == 30
-        return
+        return "completed"
     assert m["outcome"] == "interrupted", m.get("error")
-    assert proc.returncode == 128 + sig
+    assert code == 128 + sig, err
     assert m["interrupted_by"] == signal.Signals(sig).name
-    assert m["steps_completed"] == true_steps and m["ticks"] == len(log["t"])
+    t_end = float(log["t_truth"][-1]) if len(log["t"]) else 0.0
+    assert m["steps_completed"] == sum(1 for t in landings if t <= t_end + 1e-9)
+    assert m["ticks"] == len(log["t"])
+    return "interrupted"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
-def test_a_killed_walk_leaves_a_consistent_folder(tmp_path, sig):
-    rng = random.Random(1600 + int(sig))
+def test_killed_walks_leave_consistent_folders(tmp_path):
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
+    drivers = {}
+    for sig in signals:
+        root = tmp_path / signal.Signals(sig).name
+        root.mkdir()
+        cmd = [sys.executable, str(DRIVER), str(int(sig)), str(TRIALS), str(root),
+               str(1600 + int(sig)), str(MAX_DELAY_S)]  # fmt: skip
+        drivers[sig] = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, text=True)
     landings = _landings()
-    trials = [(tmp_path / f"run{i:02d}", rng.uniform(0.0, MAX_DELAY_S)) for i in range(TRIALS)]
-    for batch in range(0, TRIALS, PARALLEL):
-        running = []
-        for folder, delay in trials[batch : batch + PARALLEL]:
-            _stale_run(folder)
-            running.append((folder, delay, _start(folder)))
-        for folder, delay, proc in running:
-            _kill_when_claimed(proc, folder, sig, delay)
-        for folder, _delay, proc in running:
-            _, err = proc.communicate(timeout=120)
-            _check(folder, proc, sig, err, landings)
+    for sig, proc in drivers.items():
+        out, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0
+        trials = json.loads(out)
+        assert len(trials) == TRIALS
+        outcomes = [_check(t, sig, landings) for t in trials]
+        if sig != signal.SIGKILL:
+            assert outcomes.count("interrupted") >= TRIALS // 2  # most kills land mid-walk

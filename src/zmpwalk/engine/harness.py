@@ -92,19 +92,28 @@ def interrupts_handled() -> Iterator[None]:
             signal.signal(s, handler)
 
 
-@contextlib.contextmanager
-def signals_deferred() -> Iterator[list[int]]:
-    """Hold SIGINT/SIGTERM back inside the block (a result is being written); the list it yields
-    collects them, and the first is raised as :class:`Interrupted` after the block."""
-    global _deferred
-    outer = _deferred
-    _deferred = [] if outer is None else outer
-    try:
-        yield _deferred
-    finally:
-        pending, _deferred = _deferred, outer
-    if outer is None and pending:
-        raise Interrupted(pending[0])
+class signals_deferred:  # noqa: N801 - used like a function: ``with signals_deferred():``
+    """Hold SIGINT/SIGTERM back inside the block (a result is being written, a tick's record is
+    being logged); the first signal received is raised as :class:`Interrupted` after the block.
+    Nests; a class, not a generator, because the walk loop enters it every tick."""
+
+    __slots__ = ("_outer",)
+
+    def __enter__(self) -> list[int]:
+        global _deferred
+        self._outer = _deferred
+        if _deferred is None:
+            _deferred = []
+        return _deferred
+
+    def __exit__(self, *exc) -> None:
+        global _deferred
+        pending = _deferred
+        _deferred = self._outer
+        if self._outer is None and pending and exc[0] is None:
+            raise Interrupted(pending[0])
+        if self._outer is None and pending and isinstance(exc[1], Exception):
+            raise Interrupted(pending[0]) from exc[1]
 
 
 @contextlib.contextmanager

@@ -221,8 +221,9 @@ def _drive(run: _Walk, progress: bool) -> None:
                 record = engine.tick()
                 truth = robot.truth()
                 record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
-                log.append(record)
-                run.records.append(record)
+                with signals_deferred():  # the log and the metrics count the same ticks
+                    log.append(record)
+                    run.records.append(record)
                 run.video.capture(robot)
                 if robot.fallen and fall_stop:
                     break

@@ -175,9 +175,10 @@ def _hold(robot, posture, rows, csv_path: Path, film, bar, stream, state) -> Non
         csv.write(",".join(CSV_COLUMNS) + "\n")
         for tick in range(len(rows)):
             row = _row(robot)
-            csv.write(",".join(f"{v:.6g}" for v in row) + "\n")
-            rows[tick] = row
-            state["ticks"] = tick + 1
+            with signals_deferred():  # the log and the metrics count the same ticks
+                csv.write(",".join(f"{v:.6g}" for v in row) + "\n")
+                rows[tick] = row
+                state["ticks"] = tick + 1
             film.capture(robot)
             robot.command(posture)
             t0 = time.perf_counter()
