@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/zmpwalk walk --out $(OUT)
+	$(BIN)/zmpwalk walk --out $(OUT) --overwrite
 
 figures: $(STAMP)
 	$(BIN)/zmpwalk figures --out figures
