@@ -112,6 +112,8 @@ def _main(argv: Sequence[str] | None) -> int:
 def _os_error(exc: OSError) -> str:
     if exc.filename is not None and exc.strerror:
         return f"{exc.filename}: {exc.strerror}"
+    if exc.strerror and not str(exc).startswith("--"):  # no file named: the output streams
+        return f"cannot write the output ({exc.strerror})"
     return str(exc)
 
 

@@ -196,7 +196,7 @@ def run_walk(
     _close(run)
     result = _finish(run)
     if run.error is not None:
-        name = type(run.error).__name__
+        name = result.get("interrupted_by") or type(run.error).__name__
         warn(
             stream,
             f"walk ended by {name} after {len(run.records)} ticks "
