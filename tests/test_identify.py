@@ -153,8 +153,10 @@ def _independent_step_reading(rows: list[dict], axis: str) -> dict:
     ratio = (resp[k_peak] - final) / (final - resp[k_trough])  # one half period of decay
     zeta = math.log(ratio) / math.sqrt(math.pi**2 + math.log(ratio) ** 2)
     wd = math.pi / np.mean(np.diff(cross[:3]))
+    gap = 1.0 - resp / final
+    lag = (np.sum(gap) - 0.5 * (gap[0] + gap[-1])) * DT  # trapezoids
     return {"mode_hz": wd / math.sqrt(1 - zeta**2) / (2 * math.pi), "peak_time_s": t_peak,
-            "delay_s": t_peak - math.pi / wd, "dc_gain": final}  # fmt: skip
+            "delay_s": t_peak - math.pi / wd, "dc_gain": final, "lag_s": lag}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -179,6 +181,14 @@ def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
         assert delay == pytest.approx(direct["delay_s"], abs=0.005), axis  # half a tick
         assert gain == pytest.approx(direct["dc_gain"], rel=0.05), axis
         assert doc["axes"][axis]["time_domain_fit"]["fit_percent"] > 85
+    # the mean lag (centroid of the impulse response) against the step response's area: the
+    # lateral axis is a second-order mode; the forward one rises faster at first than any
+    # second-order mode with a delay >= 0 (docs/walking.md), so only y is held to 10 %
+    mode, damping, _, delay = plant.axis("y")
+    lag_y = delay + 2 * damping / (2 * math.pi * mode)
+    assert lag_y == pytest.approx(_independent_step_reading(rows, "y")["lag_s"], rel=0.10)
+    x = doc["axes"]["x"]
+    assert x["time_domain_fit_with_lead"]["fit_percent"] >= x["time_domain_fit"]["fit_percent"]
     for name in ("identify.png", "identify.csv"):
         assert (identified / name).stat().st_size > 10_000
 

@@ -77,6 +77,13 @@ def _format(doc: dict) -> str:
             f"{s['dc_gain']:.3f}, delay {s['delay_s'] * 1e3:.1f} ms, lag {s['lag_s'] * 1e3:.1f} ms,"
             f" peak at {s['peak_time_s']:.3f} s"
         )
+        e = a["time_domain_fit_with_lead"]
+        lines.append(
+            f"     with a lead zero (not in [plant]): mode {e['mode_hz']:.3f} Hz, damping "
+            f"{e['damping']:.3f}, delay {e['delay_s'] * 1e3:.1f} ms, lead "
+            f"{e.get('lead_s', 0.0) * 1e3:.1f} ms, lag {e['lag_s'] * 1e3:.1f} ms "
+            f"(fit {e['fit_percent']:.1f} %)"
+        )
         f = a.get("frequency_domain_fit")
         if f:
             lines.append(

@@ -5,7 +5,8 @@ Three independent readings of the same data:
 - :func:`fit_time_domain`: ``scipy.optimize.least_squares`` on the sampled time response to the
   whole schedule (steps and chirp), parameters ``mode_hz, damping, dc_gain, delay_s`` and a
   constant offset (a slow drift of the stance); started from the direct step reading and from a
-  few delays, the best kept. This is the result written to ``plant.toml``.
+  few delays, the best kept. This is the result written to ``plant.toml``. The same fit with
+  the model's zero (``lead_s``) free is reported beside it.
 - :func:`fit_frequency_domain`: the chirp's empirical transfer function (ratio of the Fourier
   transforms of response and command, bins where the command has energy) fitted with the sampled
   model's frequency response (complex error, so bins count by their gain as in the time domain;
@@ -47,6 +48,7 @@ BASELINE_S = 0.3  # the rest before a step that gives its starting level
 FINAL_S = 0.5  # the end of a step's hold that gives its final level
 LOWER = np.array([0.2, 0.02, 0.2, 0.0])  # mode_hz, damping, dc_gain, delay_s
 UPPER = np.array([10.0, 2.0, 3.0, 0.3])
+MAX_LEAD_S = 0.1  # the extended model's zero
 
 
 def fit_percent(y: np.ndarray, model: np.ndarray) -> float:
@@ -101,35 +103,40 @@ def _bounded(p: np.ndarray, max_delay: float) -> np.ndarray:
     return np.clip(p, LOWER + 1e-9, upper - 1e-9)
 
 
-def fit_time_domain(rec: Recording, start: StepReading | None, max_delay_s: float) -> TimeFit:
-    """Least squares on the time response of the whole recording (see the module docstring)."""
+def fit_time_domain(
+    rec: Recording, start: StepReading | None, max_delay_s: float, with_lead: bool = False
+) -> TimeFit:
+    """Least squares on the time response of the whole recording (see the module docstring);
+    ``with_lead`` also fits the model's zero ``lead_s`` (0 to ``MAX_LEAD_S``)."""
     dt, u, y = rec.dt, rec.u, rec.y
+    n_model = 5 if with_lead else 4
 
     def residual(p: np.ndarray) -> np.ndarray:
-        plant = SecondOrderDelay(*p[:4])
-        return plant.simulate(u, dt) + p[4] - y
+        return SecondOrderDelay(*p[:n_model]).simulate(u, dt) + p[-1] - y
 
     guesses = [np.array([1.7, 0.2, 1.15, 0.04])]
     if start is not None and all(map(math.isfinite, (start.mode_hz, start.damping))):
         guesses.insert(0, np.array([start.mode_hz, start.damping, start.dc_gain, start.delay_s]))
     upper = UPPER.copy()
     upper[3] = max_delay_s
-    lower5, upper5 = np.append(LOWER, -0.01), np.append(upper, 0.01)
+    lower = np.concatenate([LOWER, [0.0] if with_lead else [], [-0.01]])
+    upper = np.concatenate([upper, [MAX_LEAD_S] if with_lead else [], [0.01]])
+    scale = [1, 0.1, 0.1, 0.01] + ([0.01] if with_lead else []) + [0.001]
     best = None
     for g in guesses:
         for delay in (g[3], 0.0, 0.5 * max_delay_s):
-            p0 = np.append(_bounded(np.array([*g[:3], delay]), max_delay_s), 0.0)
-            sol = least_squares(residual, p0, bounds=(lower5, upper5), x_scale=[1, 0.1, 0.1,
-                                0.01, 0.001], method="trf")  # fmt: skip
+            p0 = _bounded(np.array([*g[:3], delay]), max_delay_s)
+            p0 = np.concatenate([p0, [0.5 * MAX_LEAD_S] if with_lead else [], [0.0]])
+            sol = least_squares(residual, p0, bounds=(lower, upper), x_scale=scale)
             if best is None or sol.cost < best.cost:
                 best = sol
     assert best is not None
-    plant = SecondOrderDelay(*map(float, best.x[:4]))
-    model = plant.simulate(u, dt) + best.x[4]
+    plant = SecondOrderDelay(*map(float, best.x[:n_model]))
+    model = plant.simulate(u, dt) + best.x[-1]
     seg_fit = {s.name: fit_percent(y[s.start:s.stop], model[s.start:s.stop])
                for s in rec.segments if s.kind != "rest"}  # fmt: skip
     return TimeFit(
-        plant=plant, offset=float(best.x[4]), model=model, fit_percent=fit_percent(y, model),
+        plant=plant, offset=float(best.x[-1]), model=model, fit_percent=fit_percent(y, model),
         residual_rms=float(np.sqrt(np.mean((y - model) ** 2))), segment_fit_percent=seg_fit,
     )  # fmt: skip
 
@@ -236,6 +243,7 @@ class AxisResult:
     step: StepReading
     time: TimeFit
     frequency: FrequencyFit | None
+    time_with_lead: TimeFit  # the extended model (a zero): not in [plant]
 
 
 def analyze(rec: Recording, max_delay_s: float) -> AxisResult:
@@ -244,4 +252,5 @@ def analyze(rec: Recording, max_delay_s: float) -> AxisResult:
     time_fit = fit_time_domain(rec, step, max_delay_s)
     has_chirp = any(s.kind == "chirp" for s in rec.segments)
     freq = fit_frequency_domain(rec, time_fit.plant, max_delay_s) if has_chirp else None
-    return AxisResult(recording=rec, step=step, time=time_fit, frequency=freq)
+    lead = fit_time_domain(rec, step, max_delay_s, with_lead=True)
+    return AxisResult(recording=rec, step=step, time=time_fit, frequency=freq, time_with_lead=lead)

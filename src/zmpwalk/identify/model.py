@@ -1,7 +1,8 @@
 """The commanded-to-real CoM model of ``[plant]``: a second-order mode behind a pure delay.
 
 Continuous time, per axis: ``c(s) = K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau} c_cmd(s)`` with
-``w = 2 pi mode_hz``, ``z = damping``, ``K = dc_gain``, ``tau = delay_s``. The robot receives the
+``w = 2 pi mode_hz``, ``z = damping``, ``K = dc_gain``, ``tau = delay_s`` (optionally times a
+lead ``1 + lead_s s``, a zero, which ``[plant]`` does not carry). The robot receives the
 commanded CoM once per control tick and holds it (zero-order hold, from the tick it was commanded
 at), and the CoM is sampled at the ticks, so the model is discretised exactly for that input
 (:func:`discretize`): with ``tau = (m + f) dt`` (``m`` whole ticks, ``0 <= f < 1``) the input
@@ -22,18 +23,23 @@ __all__ = ["SecondOrderDelay", "discretize"]
 
 @dataclass(frozen=True)
 class SecondOrderDelay:
-    """``K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau}`` (the ``[plant]`` keys)."""
+    """``K w^2 (1 + lead s) / (s^2 + 2 z w s + w^2) e^{-s tau}``.
+
+    The ``[plant]`` keys are the first four; ``lead_s`` (a zero, default 0: the plain mode) is
+    the extended model ``zmpwalk identify`` also fits, for a CoM that starts faster than a pure
+    mode (part of it, the legs, follows the joint targets almost at once)."""
 
     mode_hz: float
     damping: float
     dc_gain: float
     delay_s: float
+    lead_s: float = 0.0
 
     @property
     def lag_s(self) -> float:
         """Mean lag of the response [s]: the centroid of the impulse response,
-        ``delay_s + 2 damping / w`` (how far the CoM trails a slow command)."""
-        return self.delay_s + 2 * self.damping / (2 * math.pi * self.mode_hz)
+        ``delay_s + 2 damping / w - lead_s`` (how far the CoM trails a slow command)."""
+        return self.delay_s + 2 * self.damping / (2 * math.pi * self.mode_hz) - self.lead_s
 
     def as_dict(self) -> dict[str, float]:
         return {
@@ -61,7 +67,7 @@ class SecondOrderDelay:
         """``G(j w)`` of the continuous model (no hold, no sampling)."""
         s = 2j * math.pi * np.asarray(f_hz, dtype=float)
         w = 2 * math.pi * self.mode_hz
-        g = self.dc_gain * w**2 / (s**2 + 2 * self.damping * w * s + w**2)
+        g = self.dc_gain * w**2 * (1 + self.lead_s * s) / (s**2 + 2 * self.damping * w * s + w**2)
         return g * np.exp(-s * self.delay_s)
 
 
@@ -104,10 +110,17 @@ def discretize(plant: SecondOrderDelay, dt: float) -> tuple[np.ndarray, np.ndarr
     _, gamma_a = _hold_response(w, zeta, gain, f * dt)
     g_new = gamma_b  # multiplies u[k-m]
     g_old = phi_b @ gamma_a  # multiplies u[k-m-1]
-    # y = C (zI - Phi)^-1 (g_new + g_old z^-1) z^-m u, C = (1, 0):
-    # C adj(zI - Phi) g = g[0] z + (Phi[0,1] g[1] - Phi[1,1] g[0])
+    # y = C (zI - Phi)^-1 (g_new + g_old z^-1) z^-m u with C = (1, lead) (y = c + lead c_dot):
+    # C adj(zI - Phi) g = (g0 + T g1) z + (Phi01 g1 - Phi11 g0 + T (Phi10 g0 - Phi00 g1))
     den = np.array([1.0, -np.trace(phi), np.linalg.det(phi)])
-    num_new = np.array([0.0, g_new[0], phi[0, 1] * g_new[1] - phi[1, 1] * g_new[0], 0.0])
-    num_old = np.array([0.0, 0.0, g_old[0], phi[0, 1] * g_old[1] - phi[1, 1] * g_old[0]])
+    lead = plant.lead_s
+
+    def terms(g: np.ndarray) -> tuple[float, float]:
+        return (g[0] + lead * g[1],
+                phi[0, 1] * g[1] - phi[1, 1] * g[0] + lead * (phi[1, 0] * g[0] - phi[0, 0] * g[1]))
+
+    (n1, n2), (o1, o2) = terms(g_new), terms(g_old)
+    num_new = np.array([0.0, n1, n2, 0.0])
+    num_old = np.array([0.0, 0.0, o1, o2])
     num = np.concatenate([np.zeros(m), num_new + num_old])
     return num, den

@@ -16,7 +16,8 @@ from zmpwalk.identify.fit import AxisResult, empirical_transfer
 
 __all__ = ["plot_identification"]
 
-COLORS = {"meas": "0.15", "time": "tab:blue", "freq": "tab:orange", "cmd": "0.6"}
+COLORS = {"meas": "0.15", "time": "tab:blue", "freq": "tab:orange", "cmd": "0.6",
+          "lead": "tab:green"}  # fmt: skip
 
 
 def _label(name: str, p) -> str:
@@ -33,6 +34,9 @@ def _step_panel(ax, r: AxisResult) -> None:
     if r.frequency is not None:
         ax.plot(s.t, r.frequency.plant.simulate(unit, rec.dt), color=COLORS["freq"], lw=1.0,
                 ls="--", label=_label("frequency fit", r.frequency.plant))  # fmt: skip
+    lead = r.time_with_lead.plant
+    ax.plot(s.t, lead.simulate(unit, rec.dt), color=COLORS["lead"], lw=1.0, ls=":",
+            label=_label("with a lead zero", lead) + f", lead {lead.lead_s * 1e3:.0f} ms")
     ax.axhline(1.0, color=COLORS["cmd"], lw=0.8, ls=":")
     if np.isfinite(s.peak_time_s):
         ax.plot([s.peak_time_s], [s.dc_gain * (1 + s.overshoot)], "kv", ms=6,

@@ -3,9 +3,10 @@
 
 - ``plant.toml``: the ``[plant]`` table (the time-domain fit; forward axis in the scalar keys,
   the lateral axis in the ``_y`` keys), loadable with ``--config``;
-- ``identify.json``: per axis the three readings (time fit, frequency fit, direct step reading)
-  with their fit quality, the mean lags, whether the axes differ materially, the experiment
-  schedule and the configuration;
+- ``identify.json``: per axis the three readings (time fit, frequency fit, direct step
+  reading) and the time fit of the extended model (a lead zero, not in ``[plant]``), with their
+  fit quality, the mean lags, whether the axes differ materially, the experiment schedule and
+  the configuration;
 - ``identify.csv``: the log, one row per control tick and axis (command, measured CoM, true CoM
   where the backend has it, tilt, both models' responses);
 - ``identify.png``: per axis the averaged step response, the chirp, the residual and the
@@ -74,17 +75,25 @@ def axes_comparison(results: list[AxisResult]) -> dict[str, Any]:
 
 
 def _plant_json(p: SecondOrderDelay) -> dict[str, float]:
-    return {**p.as_dict(), "lag_s": p.lag_s}
+    out = {**p.as_dict(), "lag_s": p.lag_s}
+    if p.lead_s:
+        out["lead_s"] = p.lead_s
+    return out
+
+
+def _fit_json(tf) -> dict[str, Any]:
+    return {
+        **_plant_json(tf.plant), "offset_m": tf.offset, "fit_percent": tf.fit_percent,
+        "residual_rms_m": tf.residual_rms, "segment_fit_percent": tf.segment_fit_percent,
+    }  # fmt: skip
 
 
 def _axis_json(r: AxisResult) -> dict[str, Any]:
     s, tf, ff = r.step, r.time, r.frequency
     rec = r.recording
     out: dict[str, Any] = {
-        "time_domain_fit": {
-            **_plant_json(tf.plant), "offset_m": tf.offset, "fit_percent": tf.fit_percent,
-            "residual_rms_m": tf.residual_rms, "segment_fit_percent": tf.segment_fit_percent,
-        },
+        "time_domain_fit": _fit_json(tf),
+        "time_domain_fit_with_lead": _fit_json(r.time_with_lead),
         "step_response_reading": {
             "dc_gain": s.dc_gain, "overshoot": s.overshoot, "peak_time_s": s.peak_time_s,
             "rise_time_10_90_s": s.rise_time_s, "damped_hz": s.damped_hz, "damping": s.damping,
