@@ -120,6 +120,6 @@ def plot_identification(path: Path, results: list[AxisResult]) -> None:
             ax.grid(alpha=0.3)
     fig.suptitle("zmpwalk identify: commanded -> measured CoM (encoders + IMU), second-order "
                  "mode + delay", fontsize=11)  # fmt: skip
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.985))
     fig.savefig(path, dpi=100)
     plt.close(fig)

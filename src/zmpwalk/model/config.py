@@ -21,7 +21,8 @@ class PlantConfig:
     The real CoM follows the commanded one through the servos' compliance: a second-order mode
     (natural frequency ``mode_hz``, damping ratio ``damping``, static gain ``dc_gain``) behind a
     pure delay ``delay_s``. ``zmpwalk identify`` measures these on a standing robot and writes
-    this section; the defaults are the simulated NAO's (docs/walking.md). The balance layer is
+    this section; the defaults are an early rough reading of the simulated NAO (docs/walking.md,
+    "Identifying the robot", has what ``zmpwalk identify`` measures on it). The balance layer is
     designed on this model instead of the ideal cart-table. The scalar keys are the forward (x)
     axis and, unless the optional ``_y`` keys say otherwise, the lateral one (:meth:`axis`): on
     the simulated NAO the lateral mode is about twice as fast (docs/walking.md, "Identifying the
