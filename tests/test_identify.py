@@ -203,3 +203,15 @@ def test_identified_plant_toml_walks(identified, tmp_path):
     assert not metrics["fell"]
     plant = load_config(identified / "plant.toml").plant
     assert metrics["config"]["plant"]["mode_hz"] == plant.mode_hz
+
+
+def test_plant_lateral_keys_are_optional_and_fall_back_to_the_scalar_ones(tmp_path):
+    path = tmp_path / "plant.toml"
+    path.write_text("[plant]\nmode_hz = 1.75\ndamping = 0.27\nmode_hz_y = 3.6\n")
+    plant = load_config(path).plant
+    assert plant.axis("x") == (1.75, 0.27, plant.dc_gain, plant.delay_s)
+    assert plant.axis("y") == (3.6, 0.27, plant.dc_gain, plant.delay_s)
+    with pytest.raises(ConfigError, match=r"plant.damping_y = 4.0 is out of range"):
+        config_from_mapping({"plant": {"damping_y": 4.0}})
+    with pytest.raises(ValueError, match="axis must be"):
+        plant.axis("z")

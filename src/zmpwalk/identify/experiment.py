@@ -11,7 +11,8 @@ Safety (for a real robot): the robot is first ramped from wherever its encoders 
 the stance; all excitations are bounded (:class:`~zmpwalk.identify.config.IdentifyConfig`) and
 start and end at rest; every tick the run aborts (:class:`IdentificationAborted`, after a
 second holding the stance) if the robot reports a fall, the torso tilt departs from its start by
-more than ``tilt_limit`` or the measured CoM strays ``com_error_limit`` from its target.
+more than ``tilt_limit`` or the measured CoM strays ``com_error_limit`` from its target; an
+operator's interrupt (Ctrl-C) also returns the robot to the stance before it stops.
 """
 
 from __future__ import annotations
@@ -201,10 +202,14 @@ def _ramp_in(robot: Robot, q_stand: np.ndarray, seconds: float) -> None:
         robot.step()
 
 
-def _abort(robot: Robot, q_stand: np.ndarray, reason: str) -> None:
+def _hold(robot: Robot, q_stand: np.ndarray) -> None:
     for _ in range(_ticks(HOLD_AFTER_ABORT_S, robot.control_dt)):
         robot.command(q_stand)
         robot.step()
+
+
+def _abort(robot: Robot, q_stand: np.ndarray, reason: str) -> None:
+    _hold(robot, q_stand)
     raise IdentificationAborted(f"identification aborted: {reason}; the robot holds its stance")
 
 
@@ -266,5 +271,9 @@ def run_experiments(
                 f" ({len(schedule.u) * robot.control_dt:.0f} s)",
                 file=stream, flush=True,
             )  # fmt: skip
-        out.append(_run_axis(robot, probe, ik, axis, schedule, truth))
+        try:
+            out.append(_run_axis(robot, probe, ik, axis, schedule, truth))
+        except KeyboardInterrupt:  # stopped by the operator: back to the stance, then stop
+            _hold(robot, st.q)
+            raise
     return out
