@@ -215,3 +215,29 @@ def test_plant_lateral_keys_are_optional_and_fall_back_to_the_scalar_ones(tmp_pa
         config_from_mapping({"plant": {"damping_y": 4.0}})
     with pytest.raises(ValueError, match="axis must be"):
         plant.axis("z")
+
+
+@pytest.mark.slow
+def test_an_injected_command_delay_shows_in_the_identified_lag():
+    """Two command ticks of delay (robot.command_delay_ticks) add 20 ms to the lag that the step
+    response shows and that the fitted model carries (lateral axis, steps only)."""
+    from zmpwalk.identify.experiment import run_experiments
+    from zmpwalk.identify.fit import analyze
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    lags = {}
+    for delay in (0, 2):
+        cfg = config_from_mapping({
+            "robot": {"command_delay_ticks": delay},
+            "identify": {"axes": "y", "chirp_amplitude": 0.0, "step_hold_s": 1.5,
+                         "settle_s": 1.0, "ramp_s": 0.5},
+        })  # fmt: skip
+        base = crouch_posture(cfg.model.com_height)
+        robot = MujocoNao(cfg.robot, cfg.sensors, posture=base)
+        result = analyze(run_experiments(robot, cfg, base)[0], cfg.identify.max_delay_s)
+        lags[delay] = (result.step.lag_s, result.time.plant.lag_s)
+    measured = lags[2][0] - lags[0][0]
+    fitted = lags[2][1] - lags[0][1]
+    assert measured == pytest.approx(0.020, rel=0.10)
+    assert fitted == pytest.approx(measured, rel=0.10)
