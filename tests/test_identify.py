@@ -241,3 +241,11 @@ def test_an_injected_command_delay_shows_in_the_identified_lag():
     fitted = lags[2][1] - lags[0][1]
     assert measured == pytest.approx(0.020, rel=0.10)
     assert fitted == pytest.approx(measured, rel=0.10)
+
+
+def test_identify_rejects_bad_options_before_moving_the_robot(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[identify]\nstep_amplitude = 0.02\n")
+    assert main(["identify", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "identify.step_amplitude = 0.02 is out of range" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -226,10 +226,11 @@ def step_reading(rec: Recording) -> StepReading:
     lg = math.log(overshoot) if overshoot > 0 else nan
     zeta = -lg / math.sqrt(math.pi**2 + lg**2) if overshoot > 0 else nan
     wn = wd / math.sqrt(1 - zeta**2) if math.isfinite(zeta) else nan
-    t10, t90 = (_crossings(t, r, q * final)[0] for q in (0.1, 0.9))
+    rises = [_crossings(t, r, q * final) for q in (0.1, 0.9)]
+    rise = float(rises[1][0] - rises[0][0]) if all(len(c) for c in rises) else nan
     return StepReading(
         t=t, response=r, dc_gain=final, overshoot=overshoot, peak_time_s=tp,
-        rise_time_s=float(t90 - t10), damped_hz=wd / (2 * math.pi), damping=zeta,
+        rise_time_s=rise, damped_hz=wd / (2 * math.pi), damping=zeta,
         mode_hz=wn / (2 * math.pi), delay_s=tp - math.pi / wd,
         lag_s=float(trapezoid(1.0 - r / final, dx=rec.dt)),
     )  # fmt: skip
