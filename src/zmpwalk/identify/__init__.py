@@ -8,6 +8,5 @@ Backend-free: the experiments run on any :class:`~zmpwalk.nao.interface.Robot`
 """
 
 from zmpwalk.identify.config import IdentifyConfig
-from zmpwalk.identify.model import SecondOrderDelay
 
-__all__ = ["IdentifyConfig", "SecondOrderDelay"]
+__all__ = ["IdentifyConfig"]
