@@ -6,7 +6,7 @@ Public names are imported lazily from their modules (``from zmpwalk.control impo
 
 from __future__ import annotations
 
-import importlib
+from zmpwalk.lazy import lazy_exports
 
 _EXPORTS = {
     "PreviewController": "zmpwalk.control.preview",
@@ -20,10 +20,4 @@ _EXPORTS = {
     "LMPCConfig": "zmpwalk.control.config",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'zmpwalk.control' has no attribute {name!r}")
+__all__, __getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from zmpwalk.checks import positive_number
 from zmpwalk.model.cart_table import CartTable
 from zmpwalk.model.lq import dlqr, spectral_radius, weight_matrix
 
@@ -42,15 +43,6 @@ def _check_horizon(horizon) -> int:
     return int(horizon)
 
 
-def _check_positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return value
-
-
 def preview_gains(
     model: CartTable, horizon: int = 100, qe: float = 1.0, qx=None, r: float = 1e-6
 ) -> PreviewGains:
@@ -68,8 +60,8 @@ def preview_gains(
     if not isinstance(model, CartTable):
         raise ValueError(f"model must be a CartTable, got {type(model).__name__}")
     horizon = _check_horizon(horizon)
-    qe = _check_positive("qe", qe)
-    r = _check_positive("r", r)
+    qe = positive_number("qe", qe)
+    r = positive_number("r", r)
     qx_m = weight_matrix("qx", qx, 3)
     a, b, c = model.A, model.b, model.c
     a_t = np.zeros((4, 4))

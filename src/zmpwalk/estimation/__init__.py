@@ -6,7 +6,7 @@ Public names are imported lazily from their modules.
 
 from __future__ import annotations
 
-import importlib
+from zmpwalk.lazy import lazy_exports
 
 _EXPORTS = {
     "LuenbergerObserver": "zmpwalk.estimation.observer",
@@ -16,10 +16,4 @@ _EXPORTS = {
     "EstimationConfig": "zmpwalk.estimation.config",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'zmpwalk.estimation' has no attribute {name!r}")
+__all__, __getattr__ = lazy_exports(__name__, _EXPORTS)

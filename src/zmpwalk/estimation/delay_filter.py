@@ -31,22 +31,15 @@ import math
 
 import numpy as np
 
+from zmpwalk.checks import positive_number
+
 __all__ = ["DelayKalmanFilter", "steady_state_gain"]
-
-
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return value
 
 
 def steady_state_gain(process_var: float, measurement_var: float) -> float:
     """Steady-state Kalman gain of the scalar random walk with variances ``Q``, ``R``."""
-    q = _positive("process_var", process_var)
-    r = _positive("measurement_var", measurement_var)
+    q = positive_number("process_var", process_var)
+    r = positive_number("measurement_var", measurement_var)
     p_prior = 0.5 * (q + math.sqrt(q * q + 4.0 * q * r))
     return p_prior / (p_prior + r)
 
@@ -70,11 +63,11 @@ class DelayKalmanFilter:
             raise ValueError(f"axes must be an integer >= 1, got {axes!r}")
         self.delay_samples = int(delay_samples)
         self.axes = int(axes)
-        self.process_var = _positive("process_var", process_var)
-        self.measurement_var = _positive("measurement_var", measurement_var)
+        self.process_var = positive_number("process_var", process_var)
+        self.measurement_var = positive_number("measurement_var", measurement_var)
         if initial_var is None:
             initial_var = 100.0 * self.measurement_var
-        self.initial_var = _positive("initial_var", initial_var)
+        self.initial_var = positive_number("initial_var", initial_var)
         self.steady_state_gain = steady_state_gain(self.process_var, self.measurement_var)
         self.reset()
 

@@ -16,41 +16,8 @@ This module re-exports their public names; import them from here.
 
 from __future__ import annotations
 
-from zmpwalk.nao.body_model import BodyModel, com_in_foot_frame, com_position, joint_vector
-from zmpwalk.nao.leg_kinematics import (
-    ANKLE,
-    FOOT_HEIGHT,
-    HIP_OFFSET_Y,
-    HIP_OFFSET_Z,
-    LEG_REACH,
-    SIDES,
-    THIGH_LENGTH,
-    TIBIA_LENGTH,
-    LegIK,
-    LegsIK,
-    leg_fk,
-    leg_ik,
-    leg_ik_with_hip_yaw_pitch,
-    solve_legs,
-)
+from zmpwalk.nao import body_model, leg_kinematics
+from zmpwalk.nao.body_model import *  # noqa: F403 - the facade re-exports them
+from zmpwalk.nao.leg_kinematics import *  # noqa: F403
 
-__all__ = [
-    "ANKLE",
-    "SIDES",
-    "HIP_OFFSET_Y",
-    "HIP_OFFSET_Z",
-    "THIGH_LENGTH",
-    "TIBIA_LENGTH",
-    "FOOT_HEIGHT",
-    "LEG_REACH",
-    "LegIK",
-    "LegsIK",
-    "BodyModel",
-    "leg_fk",
-    "leg_ik",
-    "leg_ik_with_hip_yaw_pitch",
-    "solve_legs",
-    "joint_vector",
-    "com_position",
-    "com_in_foot_frame",
-]
+__all__ = [*leg_kinematics.__all__, *body_model.__all__]

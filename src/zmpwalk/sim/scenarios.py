@@ -163,9 +163,8 @@ def run_constrained(
     }  # fmt: skip
 
 
-def run_unconstrained(ref: WalkingReference, ctrls, disturbances=(), model=None) -> dict:
-    """Closed loop of two :class:`LaguerreMPC` (x, y) on the model-level simulator."""
-    model = model or ctrls[0].model
+def _run_per_axis(ref: WalkingReference, ctrls, model, disturbances) -> dict:
+    """Closed loop of one single-axis controller per axis (x, y) on the model-level simulator."""
     sim = CartTableSim(model, disturbances=disturbances)
     n = len(ref.zmp)
     h = ctrls[0].horizon
@@ -177,6 +176,12 @@ def run_unconstrained(ref: WalkingReference, ctrls, disturbances=(), model=None)
         u[k] = (ctrls[0].step(sim.state[0], wx), ctrls[1].step(sim.state[1], wy))
         sim.step(u[k])
     return {"zmp": zmp, "com": com, "u": u, "err": zmp - ref.zmp}
+
+
+def run_unconstrained(ref: WalkingReference, ctrls, disturbances=(), model=None) -> dict:
+    """Closed loop of two :class:`LaguerreMPC` (x, y) on the model-level simulator."""
+    model = model or ctrls[0].model
+    return _run_per_axis(ref, ctrls, model, disturbances)
 
 
 def run_preview(ref: WalkingReference, model: CartTable, disturbances=(), **kwargs) -> dict:
@@ -184,17 +189,7 @@ def run_preview(ref: WalkingReference, model: CartTable, disturbances=(), **kwar
     from zmpwalk.control.preview import PreviewController
 
     ctrls = [PreviewController(model, **kwargs) for _ in range(2)]
-    sim = CartTableSim(model, disturbances=disturbances)
-    n = len(ref.zmp)
-    h = ctrls[0].horizon
-    zmp, com, u = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
-    for k in range(n):
-        zmp[k] = sim.zmp()
-        com[k] = sim.state[:, 0]
-        wx, wy, _ = _windows(ref, k, h)
-        u[k] = (ctrls[0].step(sim.state[0], wx), ctrls[1].step(sim.state[1], wy))
-        sim.step(u[k])
-    return {"zmp": zmp, "com": com, "u": u, "err": zmp - ref.zmp}
+    return _run_per_axis(ref, ctrls, model, disturbances)
 
 
 def gap_scenario(seed: int = 3) -> tuple[WalkingReference, list[Disturbance]]:
