@@ -22,7 +22,7 @@ from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
 from zmpwalk.sim.health import SimulationUnstable
 
-COMMANDS = ("walk", "stand", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "identify", "figures", "bench", "config")
 
 EXIT_CODES = {
     0: "done (also after a fall, unless --fail-on-fall)",
