@@ -146,7 +146,8 @@ def write_json_atomic(path: Path, value) -> None:
 def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) -> Path:
     """Make ``out`` the folder of a new run: created if missing; refused (:class:`RunDirError`)
     if it holds another run's files (``files``) unless ``overwrite``, which removes them first
-    (and nothing else: files that are not a run's stay)."""
+    (and nothing else: files that are not a run's stay; the temporary files of a write that a
+    killed run left are removed too)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
@@ -156,13 +157,16 @@ def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) 
         raise RunDirError(
             f"--out {str(out)!r}: cannot create the folder ({_reason(exc)})"
         ) from None
+    files = tuple(files)
+    # temporary files of an atomic write cut by SIGKILL (atomic_path): debris, never a result
+    debris = [p.name for p in out.glob(".*.tmp") if any(p.name.startswith(f".{n}.") for n in files)]
     old = sorted(name for name in files if (out / name).exists())
     if old and not overwrite:
         raise RunDirError(
             f"--out {str(out)!r} holds another run ({', '.join(old)}); choose another folder "
             "or add --overwrite to replace that run"
         )
-    for name in old:
+    for name in [*old, *debris]:
         try:
             (out / name).unlink()
         except OSError as exc:

@@ -41,6 +41,7 @@ from zmpwalk.nao.posture import crouch_posture
 __all__ = ["run_stand", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS", "MAX_DURATION_S"]
 
 STOP_AFTER_FALL_S = 0.5
+FILES = {"metrics": "metrics.json", "log": "sensors.csv", "cop": "cop.png", "video": "stand.mp4"}
 MAX_DURATION_S = 600.0  # [s] of simulated standing (the log is kept in memory: 60000 rows)
 
 CSV_COLUMNS = (
@@ -159,8 +160,7 @@ def run_stand(
             _plot(out / "cop.png", t, fsr_zmp, true_zmp, fall_time, pushes)
         except Exception as exc:  # noqa: BLE001 - the plot is optional
             warn(stream, f"the plot failed ({type(exc).__name__}: {exc})")
-    metrics["files"] = [n for n in ("metrics.json", "sensors.csv", "cop.png", "stand.mp4")
-                        if (out / n).is_file()]  # fmt: skip
+    metrics["files"] = {k: n for k, n in FILES.items() if (out / n).is_file()}
     write_json_atomic(out / "metrics.json", metrics)
     if state["error"] is not None:
         raise state["error"]
