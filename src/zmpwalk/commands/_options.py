@@ -32,11 +32,12 @@ def add_push_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_output_options(p: argparse.ArgumentParser, default: str | None, files: str) -> None:
-    """``--out DIR``, ``--overwrite`` and ``--no-progress``."""
-    where = f"default {default}" if default else "default runs/<command>-<date-time>"
+def add_output_options(p: argparse.ArgumentParser, command: str, files: str) -> None:
+    """``--out DIR`` (default: a new ``runs/<command>-<date-time>``), ``--overwrite`` and
+    ``--no-progress``."""
+    where = f"default runs/{command}-<date-time>"
     p.add_argument(
-        "--out", default=default, metavar="DIR",
+        "--out", metavar="DIR",
         help=f"output folder ({where}); it must not hold another run's files ({files}): such a "
         "folder is refused unless --overwrite",
     )  # fmt: skip

@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"simulated time [s], from one control period (0.01) to {MAX_DURATION_S:g} "
         "(default 10)",
     )  # fmt: skip
-    add_output_options(p, None, "metrics.json, sensors.csv, cop.png, stand.mp4")
+    add_output_options(p, "stand", "metrics.json, sensors.csv, cop.png, stand.mp4")
     add_push_option(p)
     p.add_argument(
         "--sensors", choices=("ideal", "realistic"), help="sensor profile (default: config's)"

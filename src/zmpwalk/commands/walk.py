@@ -75,7 +75,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="flat ground or rough (random steps, robot.ground = uneven)",
     )
     add_config_option(p)
-    add_output_options(p, None, "metrics.json, log.csv, plots, walk.mp4")
+    add_output_options(p, "walk", "metrics.json, log.csv, plots, walk.mp4")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
     p.add_argument("--no-plots", action="store_true", help="no plots (faster; e.g. campaigns)")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
