@@ -66,6 +66,9 @@ class Interrupted(KeyboardInterrupt):
         return 128 + self.signum
 
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # the process's umask (read by setting it; restored at once)
+
 _deferred: list[int] | None = None  # signals received while a result is being written
 
 
@@ -123,6 +126,7 @@ def atomic_path(path: Path) -> Iterator[Path]:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; a result is an ordinary file
     try:
         yield Path(tmp)
         os.replace(tmp, path)
