@@ -7,9 +7,8 @@ import importlib
 import json
 import sys
 import time
-from pathlib import Path
 
-from zmpwalk.engine.harness import RunDirError, atomic_path
+from zmpwalk.engine.harness import atomic_path, make_out_dir
 from zmpwalk.figures import FIGURES
 
 
@@ -47,15 +46,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(
                 f"--only: unknown figure {unknown[0]!r} (allowed: {', '.join(FIGURES)})"
             )
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RunDirError(
-            f"--out {str(out)!r}: cannot create the folder ({exc.strerror})"
-        ) from None
+    out = make_out_dir(args.out)
     summary_path = out / "figures.json"
     summary: dict = {}
     if summary_path.exists():

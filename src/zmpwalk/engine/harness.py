@@ -33,6 +33,7 @@ import numpy as np
 
 __all__ = [
     "OUTCOMES", "to_json", "push_record", "write_json_atomic", "atomic_path", "claim_run_dir",
+    "make_out_dir",
     "RunDirError", "Interrupted", "interrupts_handled", "signals_deferred", "ProgressBar",
     "OptionalVideo", "warn", "outcome_of",
 ]  # fmt: skip
@@ -147,11 +148,9 @@ def write_json_atomic(path: Path, value) -> None:
             os.fsync(fh.fileno())
 
 
-def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) -> Path:
-    """Make ``out`` the folder of a new run: created if missing; refused (:class:`RunDirError`)
-    if it holds another run's files (``files``) unless ``overwrite``, which removes them first
-    (and nothing else: files that are not a run's stay; the temporary files of a write that a
-    killed run left are removed too)."""
+def make_out_dir(out: str | Path) -> Path:
+    """The output folder ``out``, created if missing (:class:`RunDirError` naming ``--out`` if it
+    is a file or cannot be created)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
@@ -161,6 +160,15 @@ def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) 
         raise RunDirError(
             f"--out {str(out)!r}: cannot create the folder ({_reason(exc)})"
         ) from None
+    return out
+
+
+def claim_run_dir(out: Path, overwrite: bool, files: Iterable[str] = RUN_FILES) -> Path:
+    """Make ``out`` the folder of a new run: created if missing; refused (:class:`RunDirError`)
+    if it holds another run's files (``files``) unless ``overwrite``, which removes them first
+    (and nothing else: files that are not a run's stay; the temporary files of a write that a
+    killed run left are removed too)."""
+    out = make_out_dir(out)
     files = tuple(files)
     # temporary files of an atomic write cut by SIGKILL (atomic_path): debris, never a result
     debris = [p.name for p in out.glob(".*.tmp") if any(p.name.startswith(f".{n}.") for n in files)]
