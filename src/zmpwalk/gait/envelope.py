@@ -1,15 +1,16 @@
 """The walking envelope: which step timing a walk needs for the commands it will get.
 
 The default timing (``single_support_s`` 0.30 s + ``double_support_s`` 0.06 s) reaches, within
-NAO's step limits, 0.22 m/s forward, 0.10 m/s backward, 0.083 m/s sideways and 0.56 rad/s
-turning. Faster commands need quicker steps: the *fast gait* (``fast_single_support_s`` 0.18 s +
-``fast_double_support_s`` 0.04 s, feet up to ``fast_max_feet_separation`` 0.18 m apart and
-``fast_max_step_theta`` 0.45 rad) reaches the envelope caps (``max_speed_x`` 0.30,
-``max_speed_x_backward`` 0.10, ``max_speed_y`` 0.15 m/s, ``max_turn`` 1.0 rad/s), which are what
-the simulated NAO was measured to walk (docs/walking.md). The timing is chosen once per walk, before
-it starts, from the commands known then (a schedule, a target, the command line): a walk whose
-commands fit the default timing walks exactly as before; a walk that may get any command
-(a keyboard, ``live=True``) takes the fast gait.
+NAO's step limits, 0.22 m/s forward, 0.10 m/s backward, 0.083 m/s sideways and 0.45 rad/s
+turning (``max_turn_rate``: what the default walk survives). Faster commands need quicker
+steps: the *fast gait* (``fast_single_support_s`` 0.18 s + ``fast_double_support_s`` 0.04 s,
+feet up to ``fast_max_feet_separation`` 0.18 m apart and ``fast_max_step_theta`` 0.45 rad)
+reaches the envelope caps (``max_speed_x`` 0.30, ``max_speed_x_backward`` 0.10, ``max_speed_y``
+0.15 m/s, ``max_turn`` 1.0 rad/s), which are what the simulated NAO was measured to walk
+(docs/walking.md). The timing is chosen once per walk, before it starts, from the commands known
+then (a schedule, a target, the command line): a walk whose commands fit the default timing walks
+exactly as before; a walk that may get any command (a keyboard, ``live=True``) takes the fast
+gait.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ def fast_gait(cfg: GaitConfig) -> GaitConfig:
         double_support_s=cfg.fast_double_support_s,
         max_feet_separation=max(cfg.fast_max_feet_separation, cfg.feet_separation),
         max_step_theta=cfg.fast_max_step_theta,
+        max_turn_rate=cfg.max_turn,  # measured on the fast gait: 1.0 rad/s walks 3/3 seeds
         anchored=cfg.fast_anchored,
     )
 

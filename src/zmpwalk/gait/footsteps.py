@@ -171,8 +171,9 @@ def command_limits(cfg: GaitConfig) -> dict[str, float]:
     """Largest walk command the stepping rule can follow within the step limits.
 
     With step period ``T``: ``vx in [-max_step_x_backward / T, max_step_x / T]``,
-    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``, ``|wz| <= max_step_theta / (2 T)``,
-    each also capped by the envelope (``max_speed_x``, ``max_speed_x_backward``, ``max_speed_y``,
+    ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``,
+    ``|wz| <= min(max_step_theta / (2 T), max_turn_rate)`` (the rate the walk survives), each
+    also capped by the envelope (``max_speed_x``, ``max_speed_x_backward``, ``max_speed_y``,
     ``max_turn``: what the simulated NAO was measured to walk, docs/walking.md).
     """
     period = cfg.step_period_s
@@ -182,7 +183,7 @@ def command_limits(cfg: GaitConfig) -> dict[str, float]:
         "vy_max": min(
             (cfg.max_feet_separation - cfg.feet_separation) / (2.0 * period), cfg.max_speed_y
         ),
-        "wz_max": min(cfg.max_step_theta / (2.0 * period), cfg.max_turn),
+        "wz_max": min(cfg.max_step_theta / (2.0 * period), cfg.max_turn_rate, cfg.max_turn),
     }
 
 

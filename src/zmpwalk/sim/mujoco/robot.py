@@ -8,7 +8,10 @@ Servos (:mod:`zmpwalk.sim.mujoco.mjcf`): MuJoCo position actuators, torque
 ``kp (q* - q) - kv q_dot`` clipped to the joint's torque limit. Commanded targets are clipped to the
 joint range and their
 rate to the joint's ``velocity_limit`` (json: the motors' no-load speed): a target moves at most
-``velocity_limit * control_dt`` per tick. ``RHipYawPitch`` has no servo of its own: it is slaved
+``velocity_limit * control_dt`` per tick. With ``RobotConfig.command_delay_ticks = N`` the
+targets in force at the start of :meth:`MujocoNao.step` pass through a FIFO of N ticks: the target
+commanded before step ``k`` drives the servos during step ``k + N`` (``applied_targets``).
+``RHipYawPitch`` has no servo of its own: it is slaved
 to ``LHipYawPitch`` (one motor on NAO, as NAOqi, a target for it is replaced by the left one).
 
 FSRs: the ground contact forces on each foot box are reduced to the foot's normal load and CoP,
@@ -20,6 +23,7 @@ torso IMU position. :class:`~zmpwalk.sim.mujoco.sensors.SensorModel` then applie
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 import sys
@@ -32,6 +36,7 @@ from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.health import PhysicsHealth
 from zmpwalk.sim.mujoco import mjcf, require_mujoco
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 from zmpwalk.sim.mujoco.disturbances import Push
@@ -49,6 +54,23 @@ __all__ = ["MujocoNao"]
 
 SIDES = ("left", "right")
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+# MuJoCo's warnings of a diverging simulation (it resets the state after them)
+UNSTABLE_WARNINGS = {
+    name: int(getattr(mujoco.mjtWarning, name))
+    for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+}
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warning handler: one line on stderr instead of MuJoCo's own MUJOCO_LOG.TXT in
+    the working directory (the physics health check reports instabilities itself)."""
+    try:
+        print(f"warning: MuJoCo: {message.strip()}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+mujoco.set_mju_user_warning(_mujoco_warning)
 
 
 def has_display() -> bool:
@@ -129,6 +151,7 @@ class MujocoNao(Robot):
         self._renderer: mujoco.Renderer | None = None
         self._camera: mujoco.MjvCamera | None = None
         self._viewer = None
+        self._health = PhysicsHealth()
         self.reset(posture)
         if viewer:
             self.open_viewer()
@@ -154,12 +177,15 @@ class MujocoNao(Robot):
         d.qpos[1] = -soles[:, 1].mean()
         d.qpos[2] = -soles[:, 2].min()
         self._target = q.copy()
+        self._applied = q.copy()
+        self._pending = collections.deque(q.copy() for _ in range(self.cfg.command_delay_ticks))
         d.ctrl[:] = q[self._act_index]
         mujoco.mj_forward(m, d)
         self._tick = 0
         self._fallen = False
         self._fall_time: float | None = None
         self._sensor_model.reset()
+        self._health.reset(d.xpos[self._torso], self._warning_counts())
         self._capture()
 
     def add_disturbance(self, push: Push) -> None:
@@ -187,8 +213,15 @@ class MujocoNao(Robot):
 
     @property
     def targets(self) -> np.ndarray:
-        """The servo targets in force (26,), after range and rate limiting."""
+        """The latest commanded targets (26,), after range and rate limiting (what the next
+        step feeds the servos, or with ``command_delay_ticks`` the command pipeline)."""
         return self._target.copy()
+
+    @property
+    def applied_targets(self) -> np.ndarray:
+        """The targets that drove the servos during the last step (26,) (simulation only):
+        ``targets`` of ``command_delay_ticks`` steps earlier."""
+        return (self._applied if self._pending else self._target).copy()
 
     def command(self, targets: JointTargets) -> None:
         if isinstance(targets, Mapping):
@@ -216,7 +249,8 @@ class MujocoNao(Robot):
         np.minimum(new, self._max_step, out=new)
         np.maximum(new, self._neg_max_step, out=new)
         self._target += new
-        self.data.ctrl[:] = self._target[self._act_index]
+        if not self._pending:
+            self.data.ctrl[:] = self._target[self._act_index]
 
     def step(self) -> None:
         """Advance one control period: ``substeps`` physics steps with the servo targets held.
@@ -228,8 +262,16 @@ class MujocoNao(Robot):
         the previous tick's ``mj_forward`` for this very state (only ``ctrl`` and the applied
         forces, acceleration-stage inputs, changed since). With a viewer open (which may edit
         the state) every substep is a full ``mj_step``.
+
+        Raises :class:`~zmpwalk.sim.health.SimulationUnstable` when the physics diverged in this
+        period (:class:`~zmpwalk.sim.health.PhysicsHealth`: MuJoCo's instability warnings,
+        non-finite or exploding state, a teleported torso).
         """
         m, d = self.model, self.data
+        if self._pending:  # command_delay_ticks > 0: the FIFO's oldest target drives the servos
+            self._pending.append(self._target.copy())
+            self._applied = self._pending.popleft()
+            d.ctrl[:] = self._applied[self._act_index]
         n = self.cfg.substeps
         opt = m.opt
         flags = opt.disableflags
@@ -256,6 +298,7 @@ class MujocoNao(Robot):
             opt.disableflags = flags
         mujoco.mj_forward(m, d)  # derived quantities (contacts, sensors) of the new state
         self._tick += 1
+        self._health.check(self.time, d.qpos, d.qvel, d.xpos[self._torso], self._warning_counts())
         self._capture()
         if not self._fallen and self._is_fallen():
             self._fallen = True
@@ -379,6 +422,10 @@ class MujocoNao(Robot):
             self._viewer = None
 
     # ------------------------------------------------------------ internals
+    def _warning_counts(self) -> dict[str, int]:
+        w = self.data.warning
+        return {name: int(w[i].number) for name, i in UNSTABLE_WARNINGS.items()}
+
     def _apply_pushes(self, t: float) -> None:
         total = np.zeros(3)
         for p in self._disturbances:
