@@ -8,7 +8,8 @@ from zmpwalk.engine.harness import ProgressBar, push_record
 from zmpwalk.engine.record import COL, ENGINE_COLUMNS, LOG_COLUMNS, TRUTH_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog, read_log
 
-# log.csv's header is a contract (users' scripts read it): the record must keep it exactly
+# log.csv's header is a contract (users' scripts read it): the record keeps these columns, in
+# this order, at the start of the header; new columns are appended
 CONTRACT_HEADER = (
     "t,phase,step,zmp_ref_x,zmp_ref_y,zmp_true_x,zmp_true_y,zmp_meas_x,zmp_meas_y,zmp_est_x,"
     "zmp_est_y,com_true_x,com_true_y,com_true_z,com_enc_x,com_enc_y,com_est_x,com_est_y,"
@@ -21,7 +22,8 @@ CONTRACT_HEADER = (
 
 
 def test_the_record_fields_are_the_log_header_contract():
-    assert ",".join(LOG_COLUMNS) == CONTRACT_HEADER
+    contract = CONTRACT_HEADER.split(",")
+    assert list(LOG_COLUMNS[: len(contract)]) == contract  # kept in place; more may follow
     assert set(ENGINE_COLUMNS) | set(TRUTH_COLUMNS) == set(LOG_COLUMNS)
     assert not set(ENGINE_COLUMNS) & set(TRUTH_COLUMNS)
     assert "zmp_meas_x" in ENGINE_COLUMNS and "zmp_true_x" in TRUTH_COLUMNS

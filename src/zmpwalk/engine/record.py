@@ -76,12 +76,6 @@ class TickRecord:
     plan_left_y: float = NAN
     plan_right_x: float = NAN
     plan_right_y: float = NAN
-    odom_x: float = NAN  # the engine's legged odometry: torso pose in the walk's frame
-    odom_y: float = NAN
-    odom_yaw: float = NAN
-    cmd_vx: float = NAN  # the command of the step in progress (applied, after clipping)
-    cmd_vy: float = NAN
-    cmd_wz: float = NAN
     t_truth: float = NAN  # truth
     force_left_z: float = NAN  # truth
     force_right_z: float = NAN  # truth
@@ -91,6 +85,13 @@ class TickRecord:
     zmp_ref_feet_y: float = NAN  # truth
     bias_true_x: float = NAN  # truth: the FSR ZMP bias the sensor model injected
     bias_true_y: float = NAN  # truth
+    # columns added later come after the original ones (scripts may read by position)
+    odom_x: float = NAN  # the engine's legged odometry: torso pose in the walk's frame
+    odom_y: float = NAN
+    odom_yaw: float = NAN
+    cmd_vx: float = NAN  # the command of the step in progress (applied, after clipping)
+    cmd_vy: float = NAN
+    cmd_wz: float = NAN
     torso_x: float = NAN  # truth: the torso's planar pose (world)
     torso_y: float = NAN  # truth
     torso_yaw: float = NAN  # truth
