@@ -110,6 +110,7 @@ CASES = [
 # The paper's closed loop made to walk: the estimate fed back in full, the command propagated
 # from it (A x_est + b u) and the balance stabilizer on the support ankle (docs/walking.md).
 PAPER_LOOP = {
+    "anchor_on_odometry": False,  # as configs/paper-loop.toml: re-anchored, these walks fell
     "feedback_gain": 1.0,
     "command_from": "controlled",
     "stabilizer_gyro": (0.03, 0.03),
@@ -164,14 +165,20 @@ def main(argv=None) -> int:
                     help="sensor seeds of the acceptance walks")
     ap.add_argument("--other-seeds", type=int, nargs="+", default=[0, 1, 2],
                     help="seeds of the ablation, paper-loop and rough-ground cases")
-    ap.add_argument("--only", nargs="+", default=None,
-                    help="run only the cases whose name starts with one of these prefixes")
     ap.add_argument("--out", default="benchmarks/walks.json")
+    ap.add_argument(
+        "--only", nargs="+",
+        help="re-run only the cases whose names contain one of these (the others' rows are kept "
+        "from --out)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     results = []
     out_path = Path(args.out)
-    cases = [c for c in CASES if args.only is None or c[0].startswith(tuple(args.only))]
-    for name, engine, estimation, *robot in cases:
+    chosen = [c for c in CASES if not args.only or any(o in c[0] for o in args.only)]
+    if args.only:
+        names = {c[0] for c in chosen}
+        results = [r for r in json.loads(out_path.read_text()) if r["case"] not in names]
+    for name, engine, estimation, *robot in chosen:
         other = name.startswith(("ablation", "paper loop", "rough"))
         for seed in args.other_seeds if other else args.seeds:
             data = config_to_mapping(Config())
@@ -185,7 +192,7 @@ def main(argv=None) -> int:
                 data["robot"].update(robot[0], ground_seed=seed)
             cfg = config_from_mapping(data)
             folder = Path("runs/walks") / f"{len(results):03d}"
-            m = run_walk(cfg, folder, progress=False)
+            m = run_walk(cfg, folder, progress=False, overwrite=True)  # this script owns it
             row = {"case": name, "seed": seed, **{k: m.get(k) for k in KEYS}}
             results.append(row)
             out_path.write_text(json.dumps(results, indent=1) + "\n")  # as it goes
@@ -198,8 +205,10 @@ def main(argv=None) -> int:
         "| max jerk x / y | bias est. x / y [mm] | bias injected x / y [mm] |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for name, *_ in cases:
+    for name, *_ in CASES:
         rows = [r for r in results if r["case"] == name]
+        if not rows:
+            continue
 
         def avg(key, axis=None, rows=rows):
             vals = [r[key] if axis is None else r[key][axis] for r in rows]

@@ -153,8 +153,10 @@ def _independent_step_reading(rows: list[dict], axis: str) -> dict:
     ratio = (resp[k_peak] - final) / (final - resp[k_trough])  # one half period of decay
     zeta = math.log(ratio) / math.sqrt(math.pi**2 + math.log(ratio) ** 2)
     wd = math.pi / np.mean(np.diff(cross[:3]))
+    gap = 1.0 - resp / final
+    lag = (np.sum(gap) - 0.5 * (gap[0] + gap[-1])) * DT  # trapezoids
     return {"mode_hz": wd / math.sqrt(1 - zeta**2) / (2 * math.pi), "peak_time_s": t_peak,
-            "delay_s": t_peak - math.pi / wd, "dc_gain": final}  # fmt: skip
+            "delay_s": t_peak - math.pi / wd, "dc_gain": final, "lag_s": lag}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -179,6 +181,14 @@ def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
         assert delay == pytest.approx(direct["delay_s"], abs=0.005), axis  # half a tick
         assert gain == pytest.approx(direct["dc_gain"], rel=0.05), axis
         assert doc["axes"][axis]["time_domain_fit"]["fit_percent"] > 85
+    # the mean lag (centroid of the impulse response) against the step response's area: the
+    # lateral axis is a second-order mode; the forward one rises faster at first than any
+    # second-order mode with a delay >= 0 (docs/walking.md), so only y is held to 10 %
+    mode, damping, _, delay = plant.axis("y")
+    lag_y = delay + 2 * damping / (2 * math.pi * mode)
+    assert lag_y == pytest.approx(_independent_step_reading(rows, "y")["lag_s"], rel=0.10)
+    x = doc["axes"]["x"]
+    assert x["time_domain_fit_with_lead"]["fit_percent"] >= x["time_domain_fit"]["fit_percent"]
     for name in ("identify.png", "identify.csv"):
         assert (identified / name).stat().st_size > 10_000
 
@@ -193,3 +203,49 @@ def test_identified_plant_toml_walks(identified, tmp_path):
     assert not metrics["fell"]
     plant = load_config(identified / "plant.toml").plant
     assert metrics["config"]["plant"]["mode_hz"] == plant.mode_hz
+
+
+def test_plant_lateral_keys_are_optional_and_fall_back_to_the_scalar_ones(tmp_path):
+    path = tmp_path / "plant.toml"
+    path.write_text("[plant]\nmode_hz = 1.75\ndamping = 0.27\nmode_hz_y = 3.6\n")
+    plant = load_config(path).plant
+    assert plant.axis("x") == (1.75, 0.27, plant.dc_gain, plant.delay_s)
+    assert plant.axis("y") == (3.6, 0.27, plant.dc_gain, plant.delay_s)
+    with pytest.raises(ConfigError, match=r"plant.damping_y = 4.0 is out of range"):
+        config_from_mapping({"plant": {"damping_y": 4.0}})
+    with pytest.raises(ValueError, match="axis must be"):
+        plant.axis("z")
+
+
+@pytest.mark.slow
+def test_an_injected_command_delay_shows_in_the_identified_lag():
+    """Two command ticks of delay (robot.command_delay_ticks) add 20 ms to the lag that the step
+    response shows and that the fitted model carries (lateral axis, steps only)."""
+    from zmpwalk.identify.experiment import run_experiments
+    from zmpwalk.identify.fit import analyze
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    lags = {}
+    for delay in (0, 2):
+        cfg = config_from_mapping({
+            "robot": {"command_delay_ticks": delay},
+            "identify": {"axes": "y", "chirp_amplitude": 0.0, "step_hold_s": 1.5,
+                         "settle_s": 1.0, "ramp_s": 0.5},
+        })  # fmt: skip
+        base = crouch_posture(cfg.model.com_height)
+        robot = MujocoNao(cfg.robot, cfg.sensors, posture=base)
+        result = analyze(run_experiments(robot, cfg, base)[0], cfg.identify.max_delay_s)
+        lags[delay] = (result.step.lag_s, result.time.plant.lag_s)
+    measured = lags[2][0] - lags[0][0]
+    fitted = lags[2][1] - lags[0][1]
+    assert measured == pytest.approx(0.020, rel=0.10)
+    assert fitted == pytest.approx(measured, rel=0.10)
+
+
+def test_identify_rejects_bad_options_before_moving_the_robot(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[identify]\nstep_amplitude = 0.02\n")
+    assert main(["identify", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "identify.step_amplitude = 0.02 is out of range" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -7,8 +7,11 @@ parses the options and prints the summary. Writes to ``--out DIR`` (default
 ``runs/walk-YYYYmmdd-HHMMSS``): ``metrics.json``, ``log.csv``, ``zmp_x.png``, ``zmp_y.png``,
 ``bias.png`` and, with ``--video``, ``walk.mp4``.
 
-Exit status: 0 after a run (also after a fall, unless ``--fail-on-fall``: then 1), 2 for bad
-options or configuration (nothing is simulated then).
+Exit status (:data:`zmpwalk.commands._options.EXIT_HELP`): 0 after a run (also after a fall,
+unless ``--fail-on-fall``: then 1), 2 for bad options or configuration (nothing is simulated
+then), 3 when the simulation became unstable, 4 for the environment (output not writable,
+``--out`` holding another run without ``--overwrite``, no renderer for ``--video``: the walk
+still runs and writes everything else), 130/143 when interrupted by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -18,7 +21,9 @@ import sys
 from pathlib import Path
 
 from zmpwalk.commands._options import (
+    EXIT_HELP,
     add_config_option,
+    add_output_options,
     add_push_option,
     base_config,
     parse_pushes,
@@ -47,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Walk the simulated NAO with the paper's control and estimation scheme and "
         "write metrics.json, log.csv and the Figs. 11-13 style plots to --out DIR. Options "
         "override --config FILE.toml, which overrides the defaults (zmpwalk config).",
+        epilog=EXIT_HELP,
     )
     p.add_argument(
         "--controller",
@@ -69,13 +75,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="flat ground or rough (random steps, robot.ground = uneven)",
     )
     add_config_option(p)
-    p.add_argument("--out", metavar="DIR", help="output folder (default runs/walk-<date-time>)")
+    add_output_options(p, "walk", "metrics.json, log.csv, plots, walk.mp4")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
+    p.add_argument("--no-plots", action="store_true", help="no plots (faster; e.g. campaigns)")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
     p.add_argument(
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--commands",
+        metavar="FILE",
+        help="command schedule, CSV with the header t,vx,vy,wz (times [s] from the start, "
+        "sorted); a last row 0,0,0 stops the walk standing",
+    )
+    p.add_argument(
+        "--target",
+        metavar="X,Y,THETA",
+        help="walk to this torso pose of the start frame [m, m, rad] and stop there",
+    )
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="live MuJoCo viewer (when a display exists); arrow keys and ',' '.' change the "
+        "command, Space zeroes it, Backspace or S stops",
+    )
     p.set_defaults(func=run)
 
 
@@ -126,7 +149,12 @@ def format_summary(m: dict) -> str:
         f"{m['steps_planned']} steps, command vx {cmd['vx']:.3g} m/s vy {cmd['vy']:.3g} m/s "
         f"wz {cmd['wz']:.3g} rad/s"
     )
-    if m["fell"]:
+    if m.get("outcome") == "interrupted":
+        result = (
+            f"INTERRUPTED ({m.get('interrupted_by')}) after {m['steps_completed']}/"
+            f"{m['steps_planned']} steps"
+        )
+    elif m["fell"]:
         result = (
             f"FELL at t = {m['fall_time_s']:.2f} s after {m['steps_completed']}/"
             f"{m['steps_planned']} steps"
@@ -155,23 +183,58 @@ def format_summary(m: dict) -> str:
         f"  real time     x{_num(m['realtime_factor'], '.1f')} "
         f"({m['duration_s']:.2f} s simulated in {m['wall_time_s']:.2f} s)",
     ]
+    if m.get("final_pose_true") is not None:
+        tp, cp, op = m["final_pose_true"], m["final_pose_commanded"], m["final_pose_odometry"]
+        lines.append(
+            f"  final pose    true ({tp[0]:.3f}, {tp[1]:.3f}, {tp[2]:.3f}), commanded ({cp[0]:.3f},"
+            f" {cp[1]:.3f}, {cp[2]:.3f}), odometry ({op[0]:.3f}, {op[1]:.3f}, {op[2]:.3f}) "
+            f"[m, m, rad]; error {m['pose_error_m'] * 1e3:.1f} mm, yaw {m['yaw_error_rad']:+.3f}"
+            f" rad; odometry error {m['odometry_error_m'] * 1e3:.1f} mm"
+        )
     if m.get("clipped_commands"):
         lines.append(f"  clipped       {'; '.join(m['clipped_commands'])}")
     lines.append(f"  files         {out}/: {' '.join(m['files'].values())}")
     return "\n".join(lines)
 
 
+def steering(args: argparse.Namespace):
+    """The command source and target of ``--commands`` / ``--target`` (``ValueError`` if bad)."""
+    from zmpwalk.engine.commands import ScheduleSource
+    from zmpwalk.gait.target import parse_target
+
+    given = [o for o, v in (("--commands", args.commands), ("--target", args.target)) if v]
+    if len(given) > 1:
+        raise ValueError("--commands and --target cannot be combined (choose one)")
+    source = ScheduleSource(args.commands) if args.commands else None
+    target = parse_target(args.target) if args.target else None
+    if (source is not None or target is not None) and args.viewer:
+        print("zmpwalk walk: --viewer shows the walk; its keys are ignored with --commands or "
+              "--target", file=sys.stderr)
+    return source, target
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
+    source, target = steering(args)
+    from zmpwalk.engine.checks import check_design
     from zmpwalk.engine.run import new_run_dir, run_walk
 
-    out = Path(args.out) if args.out else new_run_dir("walk")
+    check_design(cfg)  # a configuration that admits no design: exit 2 naming the key
+
+    out = Path(args.out) if args.out is not None else new_run_dir("walk")
+    if not str(args.out if args.out is not None else out).strip():
+        raise ValueError("--out must name a folder, got ''")
     metrics = run_walk(
-        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress, stream=sys.stderr
-    )
+        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
+        stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots,
+        commands=source, target=target, viewer=args.viewer,
+    )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:
         print("zmpwalk walk: the robot fell (--fail-on-fall)", file=sys.stderr)
         return 1
+    if metrics.get("video_error"):
+        print(f"zmpwalk walk: error: no video: {metrics['video_error']}", file=sys.stderr)
+        return 4
     return 0

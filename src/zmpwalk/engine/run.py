@@ -3,29 +3,34 @@
 :func:`run_walk` builds the robot in the standing posture, drives a
 :class:`~zmpwalk.engine.walk.WalkEngine` tick by tick and writes to ``out_dir``:
 
-- ``log.csv`` (:class:`~zmpwalk.engine.runlog.RunLog`, flushed as it goes): per control tick the
-  engine's row (:data:`zmpwalk.engine.walk.LOG_COLUMNS`: reference, measured and estimated ZMP,
-  CoM, jerk, bias estimate, support phase, timings) with the ground truth after the tick's
+- ``log.csv`` (:class:`~zmpwalk.engine.runlog.RunLog`, flushed as it goes): per control tick its
+  :class:`~zmpwalk.engine.record.TickRecord` (the engine's part: reference, measured and estimated
+  ZMP, CoM, jerk, bias estimate, support phase, timings) with the ground truth after the tick's
   physics step (``t_truth = t + ts``: true ZMP, CoM, feet, torso, the feet's normal forces and
   whether the true ZMP is outside the true support polygon, see :mod:`zmpwalk.engine.metrics`;
   ``bias_true_x/y``, the ZMP bias the sensor model put on the FSRs);
 - ``metrics.json`` (:func:`zmpwalk.engine.metrics.summarize_walk` plus the run's context and its
-  full configuration), written also when the run ends by an exception (with ``"error"``);
+  full configuration), written however the run ends, atomically (a temporary name renamed), with
+  ``"outcome"``: ``completed``, ``fell``, ``interrupted`` (SIGINT or SIGTERM, ``interrupted_by``),
+  ``sim_unstable`` (the physics health check, :mod:`zmpwalk.sim.health`, stopped the run; it
+  never counts as a walk) or ``error`` (with ``"error"``); ``steps_completed`` counts the steps
+  landed before the end; ``files`` lists the files that exist;
 - ``zmp_x.png``, ``zmp_y.png``, ``bias.png`` (:mod:`zmpwalk.engine.plots`, Figs. 11-13);
-- ``walk.mp4`` with ``video=True`` (a frame every 4th tick, 25 fps, written as it goes).
+- ``walk.mp4`` with ``video=True`` (a frame every 4th tick, 25 fps, written as it goes; a
+  renderer that fails costs the video, with one warning, not the walk).
 
 A fall ends the run (``engine.fall_stop``) and is reported in the metrics (``fell``), not raised.
+The folder must not hold another run (:func:`~zmpwalk.engine.harness.claim_run_dir`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
+import signal
 import sys
 import time
 from collections.abc import Iterable
-from contextlib import nullcontext
 from datetime import datetime
 from pathlib import Path
 from typing import TextIO
@@ -34,19 +39,31 @@ import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
 from zmpwalk.engine import metrics as walk_metrics
-from zmpwalk.engine.progress import Progress
+from zmpwalk.engine.commands import KEY_HELP, STOP, CommandSource, ScheduleSource, Velocity
+from zmpwalk.engine.harness import (
+    Interrupted,
+    OptionalVideo,
+    ProgressBar,
+    RunDirError,
+    claim_run_dir,
+    outcome_of,
+    push_record,
+    signals_deferred,
+    to_json,
+    warn,
+    write_json_atomic,
+)
+from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
-from zmpwalk.engine.walk import LOG_COLUMNS
+from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
-RUN_LOG_COLUMNS = (
-    *LOG_COLUMNS,
-    "t_truth", "force_left_z", "force_right_z", "zmp_outside", "zmp_outside_m",
-    "zmp_ref_feet_x", "zmp_ref_feet_y", "bias_true_x", "bias_true_y",
-)  # fmt: skip
+RUN_LOG_COLUMNS = LOG_COLUMNS  # the fields of TickRecord, in order
+
+OPEN_ENDED_STEPS = 16  # the first plan of a walk driven by a command source (then rolling)
 
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
          "zmp_y": "zmp_y.png", "bias": "bias.png", "video": "walk.mp4"}  # fmt: skip
@@ -62,30 +79,6 @@ def new_run_dir(prefix: str = "walk", root: str | Path = "runs") -> Path:
     return path
 
 
-def push_record(p: Push) -> dict:
-    """A push as JSON (the format of ``zmpwalk stand``'s metrics)."""
-    return {
-        "start_s": p.start,
-        "duration_s": p.duration if math.isfinite(p.duration) else "inf",
-        "force_n": list(p.force),
-    }
-
-
-def to_json(value):
-    """``value`` with numpy scalars/arrays as Python numbers/lists and NaN/inf as None."""
-    if isinstance(value, dict):
-        return {str(k): to_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_json(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
 
 
 def _heading(truth) -> float:
@@ -93,28 +86,71 @@ def _heading(truth) -> float:
     return mean_angle(yaw_of(truth.foot_rot_left), yaw_of(truth.foot_rot_right))
 
 
-def _reference_on_true_feet(row: dict) -> dict:
-    """The reference ZMP moved with the feet's drift: ``zmp_ref + mean(true - planned foot)``
-    over the feet in contact (both in double support, the support foot otherwise).
-
-    The plan is open-loop in the world: feet slip a few centimetres over a long walk, and the
-    reference carried along with them is what the robot can track (legged odometry).
-    """
-    phase = int(row["phase"])
-    sides = {0: ("left", "right"), 1: ("left",), 2: ("right",)}[phase]
-    dx = np.mean([row[f"foot_{s}_x"] - row[f"plan_{s}_x"] for s in sides])
-    dy = np.mean([row[f"foot_{s}_y"] - row[f"plan_{s}_y"] for s in sides])
-    return {"zmp_ref_feet_x": row["zmp_ref_x"] + dx, "zmp_ref_feet_y": row["zmp_ref_y"] + dy}
+def _columns(records: list[TickRecord]) -> dict[str, np.ndarray]:
+    """The logged records as numeric arrays per column (text columns left out)."""
+    return {
+        name: np.array([getattr(r, name) for r in records], dtype=float)
+        for name in RUN_LOG_COLUMNS
+        if name not in TEXT_COLUMNS
+    }
 
 
-def _columns(rows: list[dict]) -> dict[str, np.ndarray]:
-    """The logged rows as numeric arrays per column (text columns left out)."""
-    out: dict[str, np.ndarray] = {}
-    for name in RUN_LOG_COLUMNS:
-        if name == "qp_status":
-            continue
-        out[name] = np.array([r.get(name, math.nan) for r in rows], dtype=float)
-    return out
+def _check_arguments(cfg, pushes, out: Path) -> tuple[Push, ...]:
+    if not isinstance(cfg, Config):
+        raise ValueError(f"cfg must be a zmpwalk.config.Config, got {type(cfg).__name__}")
+    pushes = tuple(pushes)
+    for p in pushes:
+        if not isinstance(p, Push):
+            raise ValueError(f"pushes must be Push objects (parse_push), got {type(p).__name__}")
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a folder")
+    return pushes
+
+
+@dataclasses.dataclass
+class _Walk:
+    """The state of one run, filled as it goes (the engine is None if the start failed)."""
+
+    cfg: Config
+    out: Path
+    pushes: tuple[Push, ...]
+    stream: TextIO
+    engine: object = None
+    robot: object = None
+    records: list[TickRecord] = dataclasses.field(default_factory=list)
+    error: BaseException | None = None
+    heading: float = 0.0
+    wall: float = 0.0
+    video: OptionalVideo | None = None
+    plots: bool = True
+    commands: CommandSource | None = None
+    target: tuple[float, float, float] | None = None
+    viewer: bool = False
+    start_frame: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def _start(cfg: Config, pushes: tuple[Push, ...], run: _Walk):
+    """The simulated NAO standing in the start posture and the walk engine driving it (the
+    viewer opened first, so that its keys reach the command source; a target set)."""
+    from zmpwalk.engine.walk import WalkEngine, standing_posture
+    from zmpwalk.nao.posture import crouch_posture
+
+    with signals_deferred():  # a signal inside an extension's import turns into an ImportError
+        from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
+    try:
+        if run.viewer and robot.open_viewer(key_callback=getattr(run.commands, "key", None)):
+            print(KEY_HELP, file=run.stream)
+        engine = WalkEngine(cfg, robot, q0)
+        engine.open_ended = run.commands is not None
+        if run.target is not None:
+            engine.set_target(*run.target)
+    except BaseException:
+        robot.close()
+        raise
+    return engine, robot
 
 
 def run_walk(
@@ -124,157 +160,213 @@ def run_walk(
     video: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    overwrite: bool = False,
+    plots: bool = True,
+    commands: CommandSource | None = None,
+    target: tuple[float, float, float] | None = None,
+    viewer: bool = False,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
     Args:
         cfg: the whole configuration (controller, command and steps in ``cfg.engine``; sensors,
             ground and physics in ``cfg.sensors`` / ``cfg.robot``).
-        out_dir: output folder (created).
+        out_dir: output folder (created; :func:`~zmpwalk.engine.harness.claim_run_dir`).
         pushes: pushes on the torso during the walk.
-        video: also write ``walk.mp4``.
+        video: also write ``walk.mp4`` (if the renderer fails: one warning, no video,
+            ``metrics["video_error"]``).
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
+        overwrite: replace another run's files in ``out_dir`` (else refused).
+        plots: write the plots (``zmp_x.png``, ``zmp_y.png``, ``bias.png``).
+        commands: a command source polled every tick (:mod:`zmpwalk.engine.commands`; a
+            schedule, the viewer's keyboard); the walk then lasts until it stands (a schedule
+            ending on 0,0,0, a stop key) or ``engine.max_duration_s``.
+        target: walk to this torso pose (x, y, theta) of the start frame and stop there.
+        viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
+            walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
 
     Returns:
-        The metrics (as written to ``metrics.json``).
+        The metrics (as written to ``metrics.json``), ``outcome`` "completed" or "fell".
 
     Raises:
         ValueError: bad arguments (before any simulation).
-        Any exception of the engine or the robot, after ``metrics.json`` (with ``"error"``), the
-        log so far and the plots have been written.
+        RunDirError: ``out_dir`` is a file, cannot be created or holds another run.
+        SimulationUnstable, KeyboardInterrupt (``Interrupted`` for SIGINT/SIGTERM) or any other
+        exception of the engine or the robot: after ``metrics.json`` (``"outcome"``
+        "sim_unstable", "interrupted" or "error"), the log so far and the plots are written.
     """
-    if not isinstance(cfg, Config):
-        raise ValueError(f"cfg must be a zmpwalk.config.Config, got {type(cfg).__name__}")
-    pushes = tuple(pushes)
-    for p in pushes:
-        if not isinstance(p, Push):
-            raise ValueError(f"pushes must be Push objects (parse_push), got {type(p).__name__}")
-    stream = sys.stderr if stream is None else stream
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
-    from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
+    pushes = _check_arguments(cfg, pushes, out)
+    stream = sys.stderr if stream is None else stream
+    if viewer:
+        from zmpwalk.sim.mujoco.robot import has_display
 
-    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
-    try:
-        engine = WalkEngine(cfg, robot, q0)
-    except BaseException:
-        robot.close()
-        raise
-    plan = engine.plan
-    for message in engine.clip_messages:
-        print(f"warning: {message}", file=stream)
-    out.mkdir(parents=True, exist_ok=True)
-    support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
-    heading = _heading(robot.truth())
-    fall_stop = cfg.engine.fall_stop
-    bar = Progress(
-        plan.n_samples, label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
-    )
-    rows: list[dict] = []
-    error: BaseException | None = None
+        if not has_display():
+            warn(stream, "no display for the viewer, running headless")
+            viewer = False
+    cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
+    for message in warnings:
+        warn(stream, message)
+    run = _Walk(cfg, out, pushes, stream, plots=plots, commands=commands, target=target,
+                viewer=viewer)  # fmt: skip
     t_start = time.perf_counter()
+    claimed = False
     try:
-        writer = _video_writer(out / FILES["video"]) if video else nullcontext()
-        with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
+        with signals_deferred():  # once the folder is ours, any end writes its metrics
+            claim_run_dir(out, overwrite)
+            claimed = True
+        run.engine, run.robot = _start(cfg, pushes, run)
+        for message in run.engine.clip_messages:
+            warn(stream, message)
+        run.engine.messages.clear()
+        run.start_frame = _start_frame(run.robot.truth())
+        run.heading = run.start_frame[2]
+        run.video = OptionalVideo(out / FILES["video"], stream, enabled=video)
+        _drive(run, progress)
+    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
+        if not claimed:
+            raise
+        run.error = exc
+    run.wall = time.perf_counter() - t_start
+    _close(run)
+    result = _finish(run)
+    if run.error is not None:
+        name = result.get("interrupted_by") or type(run.error).__name__
+        warn(
+            stream,
+            f"walk ended by {name} after {len(run.records)} ticks "
+            f"({result['outcome']}); log, metrics and plots so far are in {out}/",
+        )
+        raise run.error
+    return result
+
+
+def _drive(run: _Walk, progress: bool) -> None:
+    """Tick the engine to the end of the plan (or the fall, ``engine.fall_stop``), logging each
+    tick's record with its ground truth."""
+    engine, robot, cfg = run.engine, run.robot, run.cfg
+    support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
+    fall_stop = cfg.engine.fall_stop
+    max_ticks = round(cfg.engine.max_duration_s / cfg.model.ts)
+    bar = ProgressBar(
+        min(engine.plan.n_samples, max_ticks + 400), f"walk {cfg.engine.controller}", run.stream,
+        enabled=progress,
+    )  # fmt: skip
+    try:
+        with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log:
             while not engine.finished:
-                row = engine.tick()
+                if run.commands is not None or engine.k >= max_ticks:
+                    _steer(engine, run.commands, engine.k >= max_ticks, run.stream)
+                record = engine.tick()
                 truth = robot.truth()
-                outside, distance = support.check(truth)
-                row.update(
-                    t_truth=truth.t,
-                    zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
-                    com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
-                    com_true_z=float(truth.com[2]),
-                    foot_left_x=float(truth.foot_pos_left[0]),
-                    foot_left_y=float(truth.foot_pos_left[1]),
-                    foot_right_x=float(truth.foot_pos_right[0]),
-                    foot_right_y=float(truth.foot_pos_right[1]),
-                    torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
-                    force_left_z=float(truth.force_left[2]),
-                    force_right_z=float(truth.force_right[2]),
-                    zmp_outside=outside, zmp_outside_m=distance,
-                    bias_true_x=float(truth.fsr_zmp_bias[0]),
-                    bias_true_y=float(truth.fsr_zmp_bias[1]),
-                )  # fmt: skip
-                row.update(_reference_on_true_feet(row))
-                log.append(row)
-                rows.append(row)
-                if frames is not None:
-                    frames.capture(robot)
+                record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
+                with signals_deferred():  # the log and the metrics count the same ticks
+                    log.append(record)
+                    run.records.append(record)
+                run.video.capture(robot)
                 if robot.fallen and fall_stop:
                     break
-                bar.update(engine.k, f"t {row['t']:5.2f} s  step {row['step']}")
-    except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
-        error = exc
-    wall = time.perf_counter() - t_start
-    bar.update(engine.k, "fell" if robot.fallen else "")
-    bar.close()
-    try:
-        robot.close()
-    except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
-        pass
+                bar.update(engine.k, f"t {record.t:5.2f} s  step {record.step}")
+    finally:
+        bar.close("fell" if robot.fallen else "")
 
-    columns = _columns(rows)
+
+def _close(run: _Walk) -> None:
+    if run.video is not None:
+        run.video.close()
+    if run.robot is not None:
+        try:
+            run.robot.close()
+        except Exception:  # noqa: BLE001 - a renderer that fails to close must not hide the run
+            pass
+
+
+def _plan(run: _Walk):
+    if run.engine is not None:
+        return run.engine.plan
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    e = run.cfg.engine
+    return FootstepPlanner(run.cfg.gait, e.steps, (e.speed, e.lateral, e.turn),
+                           ts=run.cfg.model.ts).plan  # fmt: skip
+
+
+def _finish(run: _Walk) -> dict:
+    """Write ``metrics.json`` (atomically), then the plots, then ``metrics.json`` again with
+    the files that exist; an interruption while plotting marks the run interrupted."""
+    cfg, robot = run.cfg, run.robot
+    fell = robot is not None and robot.fallen
+    plan = _plan(run)
+    columns = _columns(run.records)
     result = walk_metrics.summarize_walk(
         columns,
-        ss_begin=[s.ss_begin for s in engine.plan.steps],
-        ss_end=[s.ss_end for s in engine.plan.steps],
+        ss_begin=[s.ss_begin for s in plan.steps],
+        ss_end=[s.ss_end for s in plan.steps],
         ts=cfg.model.ts,
-        fall_time=robot.fall_time if robot.fallen else None,
-        wall_time_s=wall,
-        heading=heading,
+        fall_time=robot.fall_time if fell else None,
+        wall_time_s=run.wall,
+        heading=run.heading,
     )
-    result.update(_context(cfg, engine, pushes, rows, out, video))
-    if error is not None:
+    if run.engine is not None:
+        result.update(_poses(run.engine, columns, run.start_frame))
+    result.update(_context(run, plan))
+    _mark(result, run)
+    write_json_atomic(run.out / FILES["metrics"], result)
+    if run.records and run.plots:
+        try:
+            _plots(run, columns, result)
+        except KeyboardInterrupt as exc:
+            run.error = run.error or exc
+            _mark(result, run)
+        except Exception as exc:  # noqa: BLE001 - the plots are optional: say why, go on
+            warn(run.stream, f"the plots failed ({type(exc).__name__}: {exc})")
+    result["files"] = _files(run.out)
+    write_json_atomic(run.out / FILES["metrics"], result)
+    return to_json(result)
+
+
+def _mark(result: dict, run: _Walk) -> None:
+    """The outcome, and what ended the run if it did not end by itself."""
+    error = run.error
+    result["outcome"] = outcome_of(error, result["fell"])
+    result.pop("error", None)
+    result.pop("interrupted_by", None)
+    if isinstance(error, KeyboardInterrupt):
+        result["interrupted_by"] = (
+            signal.Signals(error.signum).name if isinstance(error, Interrupted) else "SIGINT"
+        )
+    elif error is not None:
         result["error"] = f"{type(error).__name__}: {error}"
-    (out / FILES["metrics"]).write_text(
-        json.dumps(to_json(result), indent=2, allow_nan=False) + "\n"
-    )
+    if run.video is not None and run.video.enabled:
+        result["video_error"] = run.video.error
+
+
+def _files(out: Path) -> dict:
+    return {k: v for k, v in FILES.items() if (out / v).is_file()}
+
+
+def _plots(run: _Walk, columns: dict, result: dict) -> None:
+    from zmpwalk.engine.plots import write_plots
+
+    cfg = run.cfg
     label = f"{cfg.engine.controller}, {cfg.sensors.profile} sensors"
     foot_bias = None
     if cfg.sensors.profile == "realistic":
         foot_bias = {"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right}
-    try:
-        _write_plots(out, columns, label, result["fall_time_s"], pushes, foot_bias)
-    except Exception as plot_error:  # noqa: BLE001
-        if error is None:
-            raise
-        print(f"warning: the plots failed too ({plot_error})", file=stream)
-    if error is not None:
-        print(
-            f"walk ended by {type(error).__name__} at tick {len(rows)}; "
-            f"log, metrics and plots so far are in {out}/",
-            file=stream,
-        )
-        raise error
-    return to_json(result)
+    write_plots(run.out, columns, label=label, fall_time=result["fall_time_s"],
+                pushes=run.pushes, foot_bias=foot_bias)  # fmt: skip
 
 
-def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_bias) -> None:
-    from zmpwalk.engine.plots import write_plots
-
-    write_plots(out, columns, label=label, fall_time=fall_time, pushes=pushes, foot_bias=foot_bias)
-
-
-def _video_writer(path: Path):
-    from zmpwalk.sim.mujoco.video import VideoWriter
-
-    return VideoWriter(path)
-
-
-def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:
+def _context(run: _Walk, plan) -> dict:
     """What ran (command, pushes, controller statistics, files, configuration)."""
-    plan = engine.plan
+    cfg, engine, rows = run.cfg, run.engine, run.records
     applied = next((c.applied for c in plan.command_clips), None)
-    stats = getattr(getattr(engine.controller, "controller", None), "stats", None)
+    controller = getattr(engine, "controller", None)
+    stats = getattr(getattr(controller, "controller", None), "stats", None)
     qp = dataclasses.asdict(stats) if dataclasses.is_dataclass(stats) else None
-    statuses = [r.get("qp_status", "") for r in rows]
-    files = {k: v for k, v in FILES.items() if k != "video" or video}
+    statuses = [r.qp_status for r in rows]
+    clips = [c.message() for c in plan.command_clips if c.clipped]
     return {
         "controller": cfg.engine.controller,
         "sensors": cfg.sensors.profile,
@@ -283,14 +375,88 @@ def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:
         "commanded_applied": None
         if applied is None
         else {"vx": applied[0], "vy": applied[1], "wz": applied[2]},
-        "clipped_commands": list(engine.clip_messages),
+        "clipped_commands": clips,
         "clipped_steps": sum(1 for s in plan.steps if s.clipped),
         "planned_duration_s": plan.n_samples * cfg.model.ts,
-        "pushes": [push_record(p) for p in pushes],
+        "pushes": [push_record(p) for p in run.pushes],
         "qp": qp,
         "qp_status_counts": {s: statuses.count(s) for s in sorted(set(statuses)) if s} or None,
         "log_rows": len(rows),
-        "out_dir": str(out),
-        "files": files,
+        "out_dir": str(run.out),
+        "files": _files(run.out),
         "config": config_to_mapping(cfg),
     }
+
+
+def _start_frame(truth) -> tuple[float, float, float]:
+    """The start frame: the true feet's midpoint, x along their mean yaw."""
+    return (
+        0.5 * (truth.foot_pos_left[0] + truth.foot_pos_right[0]),
+        0.5 * (truth.foot_pos_left[1] + truth.foot_pos_right[1]),
+        _heading(truth),
+    )
+
+
+def steered_config(
+    cfg: Config, commands: CommandSource | None, target, viewer: bool
+) -> tuple[Config, CommandSource | None, list[str]]:
+    """The configuration a steered walk runs with, its command source, and the warnings.
+
+    With a command source, a target or the viewer the walk's length comes from them
+    (``engine.max_duration_s`` at most) and the engine starts from a zero command; the gait is
+    the default one if every known command fits its timing, else the fast one
+    (:func:`zmpwalk.gait.envelope.gait_for_commands`; a keyboard can ask anything). Schedule
+    values beyond the envelope give a clip warning here, before the walk.
+    """
+    from zmpwalk.engine.commands import KeyboardSource
+
+    if target is not None:
+        values = tuple(float(v) for v in target)
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise ValueError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
+    if viewer and commands is None:
+        commands = KeyboardSource()
+    if commands is None and target is None:  # one command: the fast gait only if it needs it
+        eng = cfg.engine
+        gait = gait_for_commands(cfg.gait, [(eng.speed, eng.lateral, eng.turn)])
+        return dataclasses.replace(cfg, gait=gait), None, []
+    known = commands.commands if isinstance(commands, ScheduleSource) else []
+    live = commands is not None and not isinstance(commands, ScheduleSource)
+    gait = gait_for_commands(cfg.gait, [tuple(c) for c in known], live=live)
+    warnings = []
+    for t, v in getattr(commands, "rows", []):
+        clip = envelope_clip(*v, gait)
+        if clip.clipped:
+            warnings.append(f"--commands t = {t:g} s: {clip.message()}")
+    # a rolling horizon of steps when commands arrive while walking (WalkEngine.open_ended)
+    steps = OPEN_ENDED_STEPS if commands is not None else 2
+    engine = dataclasses.replace(cfg.engine, speed=0.0, lateral=0.0, turn=0.0, steps=steps)
+    return dataclasses.replace(cfg, gait=gait, engine=engine), commands, warnings
+
+
+def _steer(engine, commands, out_of_time: bool, stream) -> None:
+    """One poll of the command source (and the stop at the maximum duration)."""
+    if out_of_time:
+        if not engine.planner.stopped:
+            warn(stream, "the walk reached engine.max_duration_s: stopping")
+            engine.stop()
+        return
+    cmd = commands.poll(engine.k * engine.model.ts)
+    if cmd is STOP:
+        engine.stop()
+    elif isinstance(cmd, Velocity):
+        engine.set_command(cmd.vx, cmd.vy, cmd.wz)
+        if isinstance(commands, ScheduleSource):  # its clips were reported before the walk
+            engine.messages.clear()
+        for message in engine.messages:
+            warn(stream, f"t = {engine.k * engine.model.ts:.2f} s: {message}")
+        engine.messages.clear()
+
+
+def _poses(engine, columns: dict, start_frame) -> dict:
+    torso = np.column_stack([columns["torso_x"], columns["torso_y"], columns["torso_yaw"]])
+    if len(torso) == 0:
+        odometry = (math.nan, math.nan, math.nan)
+    else:
+        odometry = (columns["odom_x"][-1], columns["odom_y"][-1], columns["odom_yaw"][-1])
+    return walk_metrics.pose_metrics(torso, engine.commanded_pose(), odometry, start_frame)

@@ -10,7 +10,11 @@ class ModelConfig:
     """Cart-and-Table model parameters (eqs. 1-3)."""
 
     ts: float = param(0.01, gt=0.0, le=0.1, doc="sampling period Ts [s] (paper: 10 ms)")
-    com_height: float = param(0.26, gt=0.0, le=2.0, doc="CoM height hc [m] (NAO: ~0.26 m)")
+    com_height: float = param(
+        0.26, ge=0.206, le=0.273,
+        doc="CoM height hc [m] (NAO: ~0.26 m; the simulated NAO stands in the walk stance from "
+        "0.206 to 0.273 m, its joint limits)",
+    )  # fmt: skip
     gravity: float = param(9.81, gt=0.0, doc="gravity g [m/s^2]")
 
 
@@ -21,7 +25,8 @@ class PlantConfig:
     The real CoM follows the commanded one through the servos' compliance: a second-order mode
     (natural frequency ``mode_hz``, damping ratio ``damping``, static gain ``dc_gain``) behind a
     pure delay ``delay_s``. ``zmpwalk identify`` measures these on a standing robot and writes
-    this section; the defaults are the simulated NAO's (docs/walking.md). The balance layer is
+    this section; the defaults are an early rough reading of the simulated NAO (docs/walking.md,
+    "Identifying the robot", has what ``zmpwalk identify`` measures on it). The balance layer is
     designed on this model instead of the ideal cart-table. The scalar keys are the forward (x)
     axis and, unless the optional ``_y`` keys say otherwise, the lateral one (:meth:`axis`): on
     the simulated NAO the lateral mode is about twice as fast (docs/walking.md, "Identifying the

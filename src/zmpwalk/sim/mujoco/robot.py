@@ -36,6 +36,7 @@ from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.health import PhysicsHealth
 from zmpwalk.sim.mujoco import mjcf, require_mujoco
 from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 from zmpwalk.sim.mujoco.disturbances import Push
@@ -53,6 +54,28 @@ __all__ = ["MujocoNao"]
 
 SIDES = ("left", "right")
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+# MuJoCo's warnings of a diverging simulation (it resets the state after them)
+UNSTABLE_WARNINGS = {
+    name: int(getattr(mujoco.mjtWarning, name))
+    for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+}
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warning handler: one line on stderr instead of MuJoCo's own MUJOCO_LOG.TXT in
+    the working directory (the physics health check reports instabilities itself)."""
+    try:
+        print(f"warning: MuJoCo: {message.strip()}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+mujoco.set_mju_user_warning(_mujoco_warning)
+
+
+def has_display() -> bool:
+    """Whether a display exists for the interactive viewer (X11 or Wayland)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 class MujocoNao(Robot):
@@ -128,6 +151,7 @@ class MujocoNao(Robot):
         self._renderer: mujoco.Renderer | None = None
         self._camera: mujoco.MjvCamera | None = None
         self._viewer = None
+        self._health = PhysicsHealth()
         self.reset(posture)
         if viewer:
             self.open_viewer()
@@ -161,6 +185,7 @@ class MujocoNao(Robot):
         self._fallen = False
         self._fall_time: float | None = None
         self._sensor_model.reset()
+        self._health.reset(d.xpos[self._torso], self._warning_counts())
         self._capture()
 
     def add_disturbance(self, push: Push) -> None:
@@ -237,6 +262,10 @@ class MujocoNao(Robot):
         the previous tick's ``mj_forward`` for this very state (only ``ctrl`` and the applied
         forces, acceleration-stage inputs, changed since). With a viewer open (which may edit
         the state) every substep is a full ``mj_step``.
+
+        Raises :class:`~zmpwalk.sim.health.SimulationUnstable` when the physics diverged in this
+        period (:class:`~zmpwalk.sim.health.PhysicsHealth`: MuJoCo's instability warnings,
+        non-finite or exploding state, a teleported torso).
         """
         m, d = self.model, self.data
         if self._pending:  # command_delay_ticks > 0: the FIFO's oldest target drives the servos
@@ -269,6 +298,7 @@ class MujocoNao(Robot):
             opt.disableflags = flags
         mujoco.mj_forward(m, d)  # derived quantities (contacts, sensors) of the new state
         self._tick += 1
+        self._health.check(self.time, d.qpos, d.qvel, d.xpos[self._torso], self._warning_counts())
         self._capture()
         if not self._fallen and self._is_fallen():
             self._fallen = True
@@ -361,14 +391,18 @@ class MujocoNao(Robot):
         r.update_scene(self.data, camera=self._camera)
         return r.render()
 
-    def open_viewer(self) -> bool:
-        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened."""
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            print("zmpwalk: no display, running headless", file=sys.stderr)
+    def open_viewer(self, key_callback=None) -> bool:
+        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened.
+
+        ``key_callback(keycode)`` receives the viewer's key presses (GLFW key codes)."""
+        if not has_display():
+            print("zmpwalk: no display for the viewer, running headless", file=sys.stderr)
             return False
         import mujoco.viewer
 
-        self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        self._viewer = mujoco.viewer.launch_passive(
+            self.model, self.data, key_callback=key_callback
+        )
         self._viewer_start = time.perf_counter() - self.time
         return True
 
@@ -388,6 +422,10 @@ class MujocoNao(Robot):
             self._viewer = None
 
     # ------------------------------------------------------------ internals
+    def _warning_counts(self) -> dict[str, int]:
+        w = self.data.warning
+        return {name: int(w[i].number) for name, i in UNSTABLE_WARNINGS.items()}
+
     def _apply_pushes(self, t: float) -> None:
         total = np.zeros(3)
         for p in self._disturbances:
