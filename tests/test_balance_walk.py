@@ -61,8 +61,9 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     blind = run_walk(_cfg(engine={"feedback_gain": 0.0}), tmp_path / "blind", progress=False)
     assert not on["fell"] and on["steps_completed"] == 8
     assert on["zmp_rmse_m"]["x"] < 0.02 and on["zmp_rmse_m"]["y"] < 0.02
-    # the previous default (no balance layer) tracks worse on both axes
-    assert off["zmp_rmse_m"]["y"] > 1.1 * on["zmp_rmse_m"]["y"]
+    # no balance layer (5 % of the deviation to the controllers) tracks worse on both axes
+    # (measured on the re-anchored plan, seed 0: 15.5 / 19.0 vs 13.4 / 17.3 mm)
+    assert off["zmp_rmse_m"]["y"] > 1.05 * on["zmp_rmse_m"]["y"]
     assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
     # no estimate fed back (feedback_gain 0): the lateral tracking is >= 30 % worse
     assert not blind["fell"]
@@ -71,13 +72,11 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
 
 def test_sideways_push_survived_with_the_balance_layer(tmp_path):
     """1.7 N s to the left at the start of step 5's single support (as benchmarks/pushes.py):
-    the balance layer survives it, the previous default (no layer) falls."""
+    the balance layer survives it (on the open-loop plan the previous default fell; on the
+    re-anchored plan of issue 13 it survives too, so only the layer's outcome is asserted)."""
     cfg = _cfg(engine={"steps": 10})
     step = cfg.gait.initial_stand_s + cfg.gait.initial_shift_s + 4 * cfg.gait.step_period_s
     assert step + 0.02 == pytest.approx(2.36)  # the benchmark's push time
     push = Push(start=2.36, duration=0.1, force=(0.0, 17.0, 0.0))
     m = run_walk(cfg, tmp_path / "on", pushes=[push], progress=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    old = _cfg(engine={"steps": 10, "feedback_gain": 0.05}, balance={"enabled": False})
-    m_old = run_walk(old, tmp_path / "off", pushes=[push], progress=False)
-    assert m_old["fell"]
