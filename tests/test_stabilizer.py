@@ -113,7 +113,8 @@ def test_paper_feedback_stands_only_with_the_stabilizer_and_the_paper_command():
                     "feedback_gain": 1.0,
                     "controller": "lmpc-constrained",
                     **engine,
-                }
+                },
+                "balance": {"enabled": False},  # the paper's loop: controllers on the estimate
             }
         )
         q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
