@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from zmpwalk import __version__
 
-COMMANDS = ("walk", "stand", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "lola-sim", "figures", "bench", "config")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,9 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"zmpwalk {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        if importlib.util.find_spec(f"zmpwalk.commands.{name}") is None:
+        module_name = f"zmpwalk.commands.{name.replace('-', '_')}"
+        if importlib.util.find_spec(module_name) is None:
             continue  # command not built yet in this checkout
-        module = importlib.import_module(f"zmpwalk.commands.{name}")
+        module = importlib.import_module(module_name)
         module.register(sub)
     return parser
 
@@ -46,6 +47,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # configuration and input errors: one clear line, no traceback
         print(f"zmpwalk {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except ConnectionError as exc:  # e.g. LoLA's socket gone: one clear line, no traceback
+        print(f"zmpwalk {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"zmpwalk {args.command}: interrupted", file=sys.stderr)
         return 130

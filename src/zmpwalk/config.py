@@ -18,6 +18,7 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
+from zmpwalk.lola.config import LolaConfig
 from zmpwalk.model.config import ModelConfig
 from zmpwalk.robot.config import RobotConfig, SensorConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
@@ -37,6 +38,7 @@ class Config:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
+    lola: LolaConfig = dataclasses.field(default_factory=LolaConfig)
 
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:

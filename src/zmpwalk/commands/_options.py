@@ -6,7 +6,9 @@ import argparse
 
 from zmpwalk.config import Config, ConfigError, load_config
 
-__all__ = ["add_push_option", "add_config_option", "base_config", "parse_pushes"]
+__all__ = [
+    "add_push_option", "add_config_option", "add_robot_option", "base_config", "parse_pushes"
+]
 
 
 def add_push_option(p: argparse.ArgumentParser) -> None:
@@ -23,6 +25,17 @@ def add_push_option(p: argparse.ArgumentParser) -> None:
 def add_config_option(p: argparse.ArgumentParser) -> None:
     """``--config FILE.toml`` into ``args.config``."""
     p.add_argument("--config", metavar="FILE.toml", help="configuration file")
+
+
+def add_robot_option(p: argparse.ArgumentParser) -> None:
+    """``--robot sim|lola[:PATH]`` into ``args.robot`` (:func:`zmpwalk.engine.backends.parse_robot`)."""
+    p.add_argument(
+        "--robot",
+        default="sim",
+        metavar="sim|lola[:PATH]",
+        help="the simulated NAO (default) or a NAO v6 through LoLA's socket PATH "
+        "(default /tmp/robocup; zmpwalk lola-sim serves the simulator there); docs/real-nao.md",
+    )
 
 
 def base_config(path: str | None) -> Config:

@@ -25,7 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from zmpwalk.commands._options import add_config_option, add_push_option, base_config, parse_pushes
+from zmpwalk.commands._options import (
+    add_config_option,
+    add_push_option,
+    add_robot_option,
+    base_config,
+    parse_pushes,
+)
 from zmpwalk.config import config_to_mapping
 
 STOP_AFTER_FALL_S = 0.5
@@ -61,6 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_config_option(p)
     p.add_argument("--video", action="store_true", help="also write DIR/stand.mp4")
     p.add_argument("--viewer", action="store_true", help="show mujoco.viewer if a display exists")
+    add_robot_option(p)
     p.set_defaults(func=run)
 
 
@@ -81,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
         cfg = dataclasses.replace(cfg, sensors=sensors)
     if args.ground:
         cfg = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, ground=args.ground))
+    if args.robot != "sim":
+        from zmpwalk.commands._stand_lola import run_lola
+
+        return run_lola(args, cfg, pushes)
 
     from zmpwalk.robot import nao
     from zmpwalk.robot.mujoco_nao import MujocoNao

@@ -20,6 +20,7 @@ from pathlib import Path
 from zmpwalk.commands._options import (
     add_config_option,
     add_push_option,
+    add_robot_option,
     base_config,
     parse_pushes,
 )
@@ -76,6 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_robot_option(p)
     p.set_defaults(func=run)
 
 
@@ -155,6 +157,13 @@ def format_summary(m: dict) -> str:
         f"  real time     x{_num(m['realtime_factor'], '.1f')} "
         f"({m['duration_s']:.2f} s simulated in {m['wall_time_s']:.2f} s)",
     ]
+    if m.get("robot") == "lola":
+        lola = m["lola"]
+        lines.append(f"  LoLA          {lola['frames']} frames, {lola['missed_frames']} missed "
+                     f"(resent), {lola['frame_gaps']} gaps > 13.2 ms; stopped by: {m['stop_reason']}")
+        est = m["zmp_rmse_estimated_m"]
+        lines.append(f"  estimated ZMP RMSE x {_num(est['x'], '.1f', 1e3)} mm, y "
+                     f"{_num(est['y'], '.1f', 1e3)} mm from the reference (no ground truth)")
     if m.get("clipped_commands"):
         lines.append(f"  clipped       {'; '.join(m['clipped_commands'])}")
     lines.append(f"  files         {out}/: {' '.join(m['files'].values())}")
@@ -164,11 +173,15 @@ def format_summary(m: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
+    from zmpwalk.engine.backends import parse_robot
     from zmpwalk.engine.run import new_run_dir, run_walk
+
+    backend = parse_robot(args.robot)
 
     out = Path(args.out) if args.out else new_run_dir("walk")
     metrics = run_walk(
-        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress, stream=sys.stderr
+        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
+        stream=sys.stderr, backend=backend,
     )
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:

@@ -129,8 +129,9 @@ def run_walk(
     video: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    backend=None,
 ) -> dict:
-    """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
+    """Walk the simulated NAO (or ``backend``'s robot) under ``cfg``, write the run's files.
 
     Args:
         cfg: the whole configuration (controller, command and steps in ``cfg.engine``; sensors,
@@ -140,6 +141,9 @@ def run_walk(
         video: also write ``walk.mp4``.
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
+        backend: the robot (:mod:`zmpwalk.engine.backends`; default the simulator). Every
+            design is retimed to its control period (:func:`zmpwalk.engine.period.retime`);
+            truth columns are written only where it has them (``Robot.has_truth``).
 
     Returns:
         The metrics (as written to ``metrics.json``).
@@ -164,13 +168,18 @@ def run_walk(
         # sets it when headless, and MujocoNao.render_frame switches to EGL if mujoco came first)
         os.environ.setdefault("MUJOCO_GL", "egl")
 
+    from zmpwalk.engine.backends import SimBackend
+    from zmpwalk.engine.period import retime
     from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.robot.mujoco_nao import MujocoNao
-    from zmpwalk.robot.posture import crouch_posture
 
-    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
+    backend = SimBackend() if backend is None else backend
+    cfg = retime(cfg, backend.period(cfg))
+    q0 = standing_posture(cfg, backend.base_posture(cfg))
+    robot = backend.open(cfg, q0, pushes)
     try:
+        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
+            raise ValueError(f"the robot runs at {robot.control_dt} s, the designs at "
+                             f"model.ts = {cfg.model.ts} s")  # fmt: skip
         engine = WalkEngine(cfg, robot, q0)
     except BaseException:
         robot.close()
@@ -180,7 +189,7 @@ def run_walk(
         print(f"warning: {message}", file=stream)
     out.mkdir(parents=True, exist_ok=True)
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
-    heading = _heading(robot.truth())
+    heading = _heading(robot.truth()) if robot.has_truth else 0.0
     fall_stop = cfg.engine.fall_stop
     bar = Progress(
         plan.n_samples, label=f"walk {cfg.engine.controller}", stream=stream, enabled=progress
@@ -193,6 +202,14 @@ def run_walk(
         with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
             while not engine.finished:
                 row = engine.tick()
+                if not robot.has_truth:
+                    row.update(t_truth=row["t"] + cfg.model.ts, torso_tilt=robot.torso_tilt())
+                    log.append(row)
+                    rows.append(row)
+                    if (robot.fallen and fall_stop) or robot.stop_reason:
+                        break
+                    bar.update(engine.k, f"t {row['t']:5.2f} s  step {row['step']}")
+                    continue
                 truth = robot.truth()
                 outside, distance = support.check(truth)
                 row.update(
@@ -240,6 +257,7 @@ def run_walk(
         heading=heading,
     )
     result.update(_context(cfg, engine, pushes, rows, out, video))
+    result.update(_backend_context(backend, robot, columns))
     if error is not None:
         result["error"] = f"{type(error).__name__}: {error}"
     (out / FILES["metrics"]).write_text(
@@ -275,6 +293,27 @@ def _video_writer(path: Path):
     from zmpwalk.robot.video import VideoWriter
 
     return VideoWriter(path)
+
+
+def _backend_context(backend, robot, columns: dict) -> dict:
+    """The robot that ran, what its backend counted, and the tracking every backend can see:
+    the estimated ZMP against the reference (``zmp_rmse_estimated_m``, no truth needed)."""
+    est = walk_metrics.zmp_tracking(
+        np.column_stack([columns["zmp_ref_x"], columns["zmp_ref_y"]]),
+        np.column_stack([columns["zmp_est_x"], columns["zmp_est_y"]]),
+    )
+    out = {
+        "robot": backend.name,
+        "has_truth": bool(robot.has_truth),
+        "stop_reason": robot.stop_reason,
+        "zmp_rmse_estimated_m": dict(zip("xy", est["rmse"] or (None, None), strict=True)),
+    }
+    if hasattr(robot, "report"):
+        out[backend.name] = robot.report()
+        out["missed_frames"] = out[backend.name].get("missed_frames")
+    if not robot.has_truth:
+        out["sensors"] = "real robot"
+    return out
 
 
 def _context(cfg: Config, engine, pushes, rows, out: Path, video: bool) -> dict:

@@ -135,6 +135,10 @@ class Robot(abc.ABC):
     """
 
     joint_names: tuple[str, ...] = nao.JOINT_NAMES
+    has_truth: bool = False
+    """Whether :meth:`truth` exists (the simulator: yes; a real robot: no)."""
+    stop_reason: str | None = None
+    """Set by a backend that stopped the run by itself (e.g. a real robot's stop button)."""
 
     @property
     @abc.abstractmethod
@@ -173,6 +177,10 @@ class Robot(abc.ABC):
     @abc.abstractmethod
     def step(self) -> None:
         """Advance one control period."""
+
+    def truth(self) -> GroundTruth:
+        """Simulation-only ground truth of the current tick (only if :attr:`has_truth`)."""
+        raise NotImplementedError(f"{type(self).__name__} has no ground truth (has_truth False)")
 
     def command_legs(self, left: np.ndarray, right: np.ndarray) -> None:
         """Command the 6 angles of each leg (``nao.LEG_JOINTS`` order: HipYawPitch, HipRoll,

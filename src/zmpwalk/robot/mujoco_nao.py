@@ -75,6 +75,8 @@ class MujocoNao(Robot):
         viewer: open ``mujoco.viewer`` (passive) if a display is available.
     """
 
+    has_truth = True
+
     def __init__(
         self,
         robot_cfg: RobotConfig | None = None,

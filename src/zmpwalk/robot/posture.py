@@ -19,7 +19,6 @@ import functools
 import math
 from collections.abc import Mapping
 
-import mujoco
 import numpy as np
 
 from zmpwalk.robot import nao
@@ -95,7 +94,9 @@ def _bent_legs(bend: float, base: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _kinematic_model() -> tuple[mujoco.MjModel, tuple[int, ...], int, tuple[int, int]]:
+def _kinematic_model() -> tuple:
+    """(MjModel, qpos addresses, torso id, sole site ids); ``mujoco`` imported here only, so
+    the rest of this module (and the controllers) run without it."""
     from zmpwalk.robot import mjcf
 
     model = mjcf.load_model()
@@ -107,6 +108,8 @@ def _kinematic_model() -> tuple[mujoco.MjModel, tuple[int, ...], int, tuple[int,
 
 def com_height_of_bend(bend: float, base: np.ndarray | None = None) -> float:
     """Height of the whole-body CoM above the lower sole, torso upright, for the bend ``a``."""
+    import mujoco
+
     model, qadr, torso, soles = _kinematic_model()
     data = mujoco.MjData(model)
     q = _bent_legs(bend, default_posture() if base is None else base)
