@@ -1,0 +1,126 @@
+"""``zmpwalk lola-sim`` end to end, and the LoLA path without ``mujoco``."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import msgpack
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from fake_lola import NOTES_KEYS  # noqa: E402
+
+TESTS = Path(__file__).parent
+
+
+def _connect(path: str, timeout: float = 60.0) -> socket.socket:
+    deadline = time.monotonic() + timeout
+    while True:
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            s.connect(path)
+            return s
+        except (FileNotFoundError, ConnectionRefusedError):
+            s.close()
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
+def _read_exactly(s: socket.socket, n: int) -> bytes:
+    buf = b""
+    while len(buf) < n:
+        chunk = s.recv(n - len(buf))
+        assert chunk, "lola-sim closed the connection"
+        buf += chunk
+    return buf
+
+
+@pytest.mark.slow
+def test_lola_sim_lockstep_walk_10_steps_and_frames_match_the_notes(tmp_path):
+    sock, stats = str(tmp_path / "lola.sock"), tmp_path / "stats.json"
+    server = subprocess.Popen(
+        [sys.executable, "-m", "zmpwalk", "lola-sim", "--socket", sock, "--lockstep",
+         "--clients", "2", "--stats", str(stats)],
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        # 1. a plain msgpack client: every frame 896 bytes, the notes' keys and lengths
+        acc_z, hold = [], None
+        with _connect(sock) as s:
+            s.settimeout(30.0)
+            for _ in range(30):
+                msg = msgpack.unpackb(_read_exactly(s, 896), raw=False)  # ExtraData if > 896
+                assert {k: len(v) for k, v in msg.items()} == NOTES_KEYS
+                assert all(isinstance(v, int) for v in msg["Status"])
+                assert 2.0 < sum(msg["FSR"]) < 8.0  # kilograms (5.3 kg robot)
+                acc_z.append(msg["Accelerometer"][2])
+                hold = hold or msg["Position"]  # hold the first posture
+                s.sendall(msgpack.packb({"Position": hold, "Stiffness": [1.0] * 25},
+                                        use_single_float=True))  # fmt: skip
+        assert sorted(acc_z)[15] == pytest.approx(-9.81, abs=1.0)  # LoLA's raw sign (negated)
+        # 2. the walk through the LoLA backend
+        out = tmp_path / "walk"
+        walk = subprocess.run(
+            [sys.executable, "-m", "zmpwalk", "walk", "--robot", f"lola:{sock}", "--steps", "10",
+             "--out", str(out), "--no-progress"],
+            capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert walk.returncode == 0, walk.stderr
+        server.wait(timeout=60)
+    finally:
+        if server.poll() is None:
+            server.terminate()
+            server.wait(timeout=10)
+    m = json.loads((out / "metrics.json").read_text())
+    s = json.loads(stats.read_text())
+    assert not m["fell"] and m["steps_completed"] == 10 and m.get("error") is None
+    assert m["config"]["model"]["ts"] == 0.012 and m["config"]["lmpc"]["horizon"] == 83
+    assert not s["sim_fell"], "the simulated robot (ground truth, server side) fell"
+    blends = 2 * round(2.0 / 0.012)  # stand-up and sit-down
+    assert m["lola"]["frames"] >= m["log_rows"] + blends and "missed_frames" in m
+    assert s["frame_bytes"] == [896] and s["frames_sent"] >= m["lola"]["frames"] + 30
+    est = m["zmp_rmse_estimated_m"]
+    assert est["x"] < 0.05 and est["y"] < 0.05
+    assert (out / "log.csv").exists() and (out / "zmp_y.png").exists()
+
+
+def test_controllers_and_lola_backend_run_without_mujoco(tmp_path):
+    code = textwrap.dedent(
+        f"""
+        import dataclasses, json, sys
+        sys.modules["mujoco"] = None  # import mujoco -> ImportError
+        sys.path.insert(0, {str(TESTS)!r})
+        from fake_lola import FakeLola
+        from zmpwalk.config import Config
+        from zmpwalk.engine.backends import LolaBackend
+        from zmpwalk.engine.run import run_walk
+        from zmpwalk.lola.config import LolaConfig
+        out = {{}}
+        for i, controller in enumerate(("preview", "lmpc", "lmpc-constrained")):
+            path = {str(tmp_path)!r} + f"/s{{i}}"
+            fake = FakeLola(path)
+            cfg = Config()
+            cfg = dataclasses.replace(
+                cfg, lola=LolaConfig(start_blend_s=0.5, sit_blend_s=0.5),
+                engine=dataclasses.replace(cfg.engine, controller=controller, steps=1))
+            m = run_walk(cfg, {str(tmp_path)!r} + f"/run{{i}}", progress=False,
+                         backend=LolaBackend(path))
+            fake.close()
+            out[controller] = (m["log_rows"], m["max_abs_jerk"]["x"])
+        assert sys.modules["mujoco"] is None
+        print(json.dumps(out))
+        """
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout.strip().splitlines()[-1])
+    assert set(rows) == {"preview", "lmpc", "lmpc-constrained"}
+    for n, jerk in rows.values():  # every controller ran its whole plan, finite jerks
+        assert n > 100 and jerk is not None and 0.0 < jerk < 1e3
