@@ -32,7 +32,10 @@ class LolaConfig:
     )
     stiffness: float = param(1.0, gt=0.0, le=1.0, doc="joint stiffness while standing/walking")
     start_blend_s: float = param(
-        2.0, ge=0.5, le=10.0, doc="blend from the measured posture to the stance, stiffness ramp [s]"
+        2.0,
+        ge=0.5,
+        le=10.0,
+        doc="blend from the measured posture to the stance, stiffness ramp [s]",
     )
     sit_blend_s: float = param(2.0, ge=0.5, le=10.0, doc="blend to the sitting posture [s]")
     sit_stiffness: float = param(0.5, ge=0.0, le=1.0, doc="stiffness while sitting down")
@@ -65,6 +68,9 @@ class LolaConfig:
         0.2, ge=0.0, le=1.0, doc="refuse to start below this battery charge (0-1)"
     )
     max_leg_status: int = param(
-        2, ge=0, le=3, doc="refuse to start when a leg joint's Status exceeds this (3: critically hot)"
+        2,
+        ge=0,
+        le=3,
+        doc="refuse to start when a leg joint's Status exceeds this (3: critically hot)",
     )
     chest_button: bool = param(True, doc="a chest-button press stops the walk and sits down")
