@@ -28,7 +28,7 @@ def add_config_option(p: argparse.ArgumentParser) -> None:
 
 
 def add_robot_option(p: argparse.ArgumentParser) -> None:
-    """``--robot sim|lola[:PATH]`` into ``args.robot`` (:func:`zmpwalk.engine.backends.parse_robot`)."""
+    """``--robot sim|lola[:PATH]`` into ``args.robot`` (see ``engine.backends.parse_robot``)."""
     p.add_argument(
         "--robot",
         default="sim",
