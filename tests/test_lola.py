@@ -30,7 +30,7 @@ from zmpwalk.lola.protocol import (  # noqa: E402
 )
 from zmpwalk.lola.robot import LolaConnectionError, LolaRobot  # noqa: E402
 from zmpwalk.lola.safety import LolaSafetyError  # noqa: E402
-from zmpwalk.robot import nao  # noqa: E402
+from zmpwalk.nao import description as nao  # noqa: E402
 
 # B-Human's NAO v6 limits from the notes [deg], right rolls mirrored
 NOTES_LIMITS_DEG = {

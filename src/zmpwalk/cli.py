@@ -47,9 +47,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # configuration and input errors: one clear line, no traceback
         print(f"zmpwalk {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except ConnectionError as exc:  # e.g. LoLA's socket gone: one clear line, no traceback
-        print(f"zmpwalk {args.command}: error: {exc}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         print(f"zmpwalk {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -57,6 +54,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # Python flushes stdout again at exit
         return 141  # 128 + SIGPIPE, as a shell reports it
+    except ConnectionError as exc:  # e.g. LoLA's socket gone: one clear line, no traceback
+        print(f"zmpwalk {args.command}: error: {exc}", file=sys.stderr)
+        return 1
 
 
 def entry_point() -> None:

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from zmpwalk.config import Config
-from zmpwalk.robot.interface import Robot
+from zmpwalk.nao.interface import Robot
 
 __all__ = ["SimBackend", "LolaBackend", "parse_robot", "ROBOT_CHOICES"]
 
@@ -30,12 +30,12 @@ class SimBackend:
         return cfg.robot.control_dt
 
     def base_posture(self, cfg: Config) -> np.ndarray:
-        from zmpwalk.robot.posture import crouch_posture
+        from zmpwalk.nao.posture import crouch_posture
 
         return crouch_posture(cfg.model.com_height)
 
     def open(self, cfg: Config, posture: np.ndarray, pushes: Sequence = ()) -> Robot:
-        from zmpwalk.robot.mujoco_nao import MujocoNao
+        from zmpwalk.sim.mujoco.robot import MujocoNao
 
         return MujocoNao(cfg.robot, cfg.sensors, posture=posture, disturbances=pushes)
 
@@ -56,9 +56,9 @@ class LolaBackend:
         return PERIOD
 
     def base_posture(self, cfg: Config) -> np.ndarray:
-        from zmpwalk.robot.posture import default_posture
+        from zmpwalk.nao.posture import crouch_posture
 
-        return default_posture()
+        return crouch_posture(cfg.model.com_height)
 
     def open(self, cfg: Config, posture: np.ndarray, pushes: Sequence = ()) -> Robot:
         from zmpwalk.lola.robot import LolaRobot

@@ -22,7 +22,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Iterable
@@ -38,7 +37,8 @@ from zmpwalk.engine import metrics as walk_metrics
 from zmpwalk.engine.progress import Progress
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.engine.walk import LOG_COLUMNS
-from zmpwalk.robot.disturbances import Push
+from zmpwalk.geometry import mean_angle, yaw_of
+from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
@@ -88,14 +88,9 @@ def to_json(value):
     return value
 
 
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(rot[1, 0], rot[0, 0])
-
-
 def _heading(truth) -> float:
     """Mean yaw of the true feet [rad] (the initial walking direction)."""
-    a, b = _yaw(truth.foot_rot_left), _yaw(truth.foot_rot_right)
-    return a + 0.5 * math.remainder(b - a, 2 * math.pi)
+    return mean_angle(yaw_of(truth.foot_rot_left), yaw_of(truth.foot_rot_right))
 
 
 def _reference_on_true_feet(row: dict) -> dict:
@@ -163,11 +158,6 @@ def run_walk(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir {str(out)!r} exists and is not a folder")
-    if video and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        # offscreen rendering; MuJoCo reads it at `import mujoco` (importing zmpwalk.robot already
-        # sets it when headless, and MujocoNao.render_frame switches to EGL if mujoco came first)
-        os.environ.setdefault("MUJOCO_GL", "egl")
-
     from zmpwalk.engine.backends import SimBackend
     from zmpwalk.engine.period import retime
     from zmpwalk.engine.walk import WalkEngine, standing_posture
@@ -290,7 +280,7 @@ def _write_plots(out: Path, columns: dict, label: str, fall_time, pushes, foot_b
 
 
 def _video_writer(path: Path):
-    from zmpwalk.robot.video import VideoWriter
+    from zmpwalk.sim.mujoco.video import VideoWriter
 
     return VideoWriter(path)
 

@@ -1,4 +1,4 @@
-"""From LoLA's raw sensor frame to the :class:`~zmpwalk.robot.interface.SensorFrame` the walk
+"""From LoLA's raw sensor frame to the :class:`~zmpwalk.nao.interface.SensorFrame` the walk
 engine reads, with the backend-free NAO code only (analytical leg kinematics, FSR geometry).
 
 Conversions (``/work/shared/notes/lola-protocol.md``):
@@ -26,14 +26,29 @@ import math
 import numpy as np
 
 from zmpwalk.lola.protocol import LolaSensors, to_project_joints
-from zmpwalk.robot import kinematics, nao
-from zmpwalk.robot.interface import SensorFrame
-from zmpwalk.robot.sensors import FSR_XY_IN_FOOT, fsr_cop
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics
+from zmpwalk.nao.interface import SensorFrame
 
-__all__ = ["FrameBuilder", "G", "rotation_rpy", "roll_pitch"]
+__all__ = ["FrameBuilder", "G", "FSR_XY_IN_FOOT", "rotation_rpy", "roll_pitch"]
 
 G = 9.81  # [m/s^2]: kilograms-force to newtons
 _LEG = {s: np.array([nao.JOINT_NAMES.index(n) for n in nao.LEG_JOINTS[s]]) for s in nao.SIDES}
+
+
+FSR_XY_IN_FOOT = {
+    s: nao.FSR_POSITIONS[s][:, :2] - nao.SOLE_OFFSET_IN_ANKLE[s][:2] for s in nao.SIDES
+}
+"""FSR positions (4, 2) in each foot frame (sole centre), from the NAO description (the same
+geometry the simulator's sensor model uses; derived here so this backend needs no simulator)."""
+
+
+def fsr_cop(forces: np.ndarray, fsr_xy: np.ndarray, min_load: float) -> tuple[np.ndarray, float]:
+    """CoP (2,) of FSR ``forces`` (4,) at ``fsr_xy`` and their load; (0, 0) below ``min_load``."""
+    load = float(np.sum(forces))
+    if load <= max(min_load, 0.0):
+        return np.zeros(2), load
+    return (forces @ fsr_xy) / load, load
 
 
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:

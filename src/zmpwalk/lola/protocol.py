@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import msgpack
 import numpy as np
 
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = [
     "FRAME_SIZE",

@@ -1,4 +1,4 @@
-"""The real NAO v6 behind :class:`~zmpwalk.robot.interface.Robot`: a LoLA client.
+"""The real NAO v6 behind :class:`~zmpwalk.nao.interface.Robot`: a LoLA client.
 
 LoLA pushes a sensor frame every 12 ms on a Unix socket and expects one actuator frame back
 (``/work/shared/notes/lola-protocol.md``). The robot's frames are the clock: :meth:`step` sends
@@ -45,8 +45,8 @@ from zmpwalk.lola.protocol import (
     to_lola_joints,
     to_project_joints,
 )
-from zmpwalk.robot import nao
-from zmpwalk.robot.interface import JointTargets, Robot, SensorFrame
+from zmpwalk.nao import description as nao
+from zmpwalk.nao.interface import JointTargets, Robot, SensorFrame
 
 __all__ = ["LolaRobot", "LolaConnectionError", "DEFAULT_SOCKET", "PERIOD"]
 

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from zmpwalk.lola.protocol import LOLA_JOINTS, N_LOLA, LolaSensors
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = [
     "LolaSafetyError",

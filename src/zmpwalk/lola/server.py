@@ -44,7 +44,7 @@ from zmpwalk.lola.protocol import (
     encode_sensors,
     to_lola_joints,
 )
-from zmpwalk.robot import nao
+from zmpwalk.nao import description as nao
 
 __all__ = ["LolaSimServer"]
 
@@ -65,8 +65,8 @@ class LolaSimServer:
 
     def __init__(self, cfg: Config, path: str, lockstep: bool = False, battery: float = 1.0):
         from zmpwalk.engine.walk import standing_posture
-        from zmpwalk.robot.mujoco_nao import MujocoNao
-        from zmpwalk.robot.posture import crouch_posture
+        from zmpwalk.nao.posture import crouch_posture
+        from zmpwalk.sim.mujoco.robot import MujocoNao
 
         if abs(cfg.robot.control_dt - 0.012) > 1e-12:
             raise ValueError(f"lola-sim runs at LoLA's 12 ms: robot.control_dt must be 0.012, "
