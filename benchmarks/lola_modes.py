@@ -65,8 +65,8 @@ def _walk(mode: str, seed: int, steps: int, speed: float, root: Path) -> dict:
 
 def layer_cost(n: int = 2000) -> dict:
     """Median / p99 [us] of decode + SensorFrame + encode on a realistic frame (lola-sim's)."""
-    from zmpwalk.engine.period import NAO_V6_PERIOD, retime
     from zmpwalk.config import Config
+    from zmpwalk.engine.period import NAO_V6_PERIOD, retime
     from zmpwalk.lola.frames import FrameBuilder
     from zmpwalk.lola.protocol import decode_sensors, encode_actuators, encode_sensors
     from zmpwalk.lola.server import LolaSimServer

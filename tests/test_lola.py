@@ -259,3 +259,29 @@ def test_parse_robot_and_no_server():
         parse_robot("nao")
     with pytest.raises(LolaConnectionError, match="cannot connect"):
         LolaRobot("/nonexistent/lola.sock", dataclasses.replace(FAST, connect_timeout_s=0.0))
+
+
+@pytest.mark.parametrize(
+    ("edit", "reason"),
+    [(lambda f: f.__setitem__("Angles", [0.0, 0.9]), "tilt"),
+     (lambda f: f.__setitem__("FSR", [0.0] * 8), "feet carry")],
+)
+def test_fall_lowers_the_stiffness(sock, edit, reason):
+    fall_at = 20
+    fake = _served(sock, stiffness=1.0, on_frame=lambda n, f: edit(f) if n >= fall_at else None)
+    try:
+        robot = LolaRobot(sock, FAST)
+        while not robot.fallen and len(fake.sent) < 200:
+            robot.command(robot.read().q)
+            robot.step()
+        time.sleep(0.1)
+        after_fall = list(fake.replies)
+        robot.close()
+    finally:
+        fake.close()
+    assert robot.fallen and reason in robot.stop_reason
+    legs, arms = FAST.fall_stiffness
+    last = after_fall[-1]["Stiffness"]
+    assert last[NOTES_JOINTS.index("LKneePitch")] == pytest.approx(legs)
+    assert last[NOTES_JOINTS.index("LShoulderPitch")] == pytest.approx(arms)
+    assert max(fake.replies[-1]["Stiffness"]) == 0.0  # limp at the end
