@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import os
 import sys
 from collections.abc import Sequence
@@ -27,10 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"zmpwalk {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        module_name = f"zmpwalk.commands.{name.replace('-', '_')}"
-        if importlib.util.find_spec(module_name) is None:
-            continue  # command not built yet in this checkout
-        module = importlib.import_module(module_name)
+        module = importlib.import_module(f"zmpwalk.commands.{name.replace('-', '_')}")
         module.register(sub)
     return parser
 
