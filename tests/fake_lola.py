@@ -1,5 +1,5 @@
 """A fake LoLA robot for the tests: a Unix-socket server written from the protocol notes
-(``/work/shared/notes/lola-protocol.md``) with plain ``msgpack``, independent of
+(``docs/lola-protocol.md``) with plain ``msgpack``, independent of
 ``zmpwalk.lola`` (no import from it) and of ``zmpwalk lola-sim``.
 
 Its "servos" are perfect: the measured Position is the last commanded one (LoLA's 25 joints);

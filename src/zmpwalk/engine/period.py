@@ -34,7 +34,7 @@ from zmpwalk.config import Config
 __all__ = ["retime", "NAO_V6_PERIOD"]
 
 NAO_V6_PERIOD = 0.012
-"""LoLA's frame period on a NAO v6 [s] (83.3 Hz; /work/shared/notes/lola-protocol.md)."""
+"""LoLA's frame period on a NAO v6 [s] (83.3 Hz; docs/lola-protocol.md)."""
 
 _GAIT_DURATIONS = (
     "single_support_s", "double_support_s", "initial_stand_s", "initial_shift_s",

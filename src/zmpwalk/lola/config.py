@@ -1,6 +1,6 @@
 """Configuration of the LoLA backend: connection, units, stiffness, safety (``[lola]``).
 
-Sources of the defaults: ``/work/shared/notes/lola-protocol.md`` (teams' public code). The
+Sources of the defaults: ``docs/lola-protocol.md`` (teams' public code). The
 watchdog deadline is Nao Devils' (resend the last command 8 ms after the frame when the
 controller has not answered); the sit-down after a run of missed frames follows Nao Devils
 (more than 10 dropped frames) and B-Human (sit down on a crash, then limp); the fall stiffness

@@ -1,7 +1,7 @@
 """The real NAO v6 behind :class:`~zmpwalk.nao.interface.Robot`: a LoLA client.
 
 LoLA pushes a sensor frame every 12 ms on a Unix socket and expects one actuator frame back
-(``/work/shared/notes/lola-protocol.md``). The robot's frames are the clock: :meth:`step` sends
+(``docs/lola-protocol.md``). The robot's frames are the clock: :meth:`step` sends
 the tick's command and blocks until the next frame arrives, so the walk engine runs at the
 robot's pace, not the computer's.
 

@@ -1,6 +1,6 @@
 """``zmpwalk lola-sim``: the MuJoCo NAO served as a LoLA robot on a Unix socket.
 
-The same wire format as the NAO v6 (``/work/shared/notes/lola-protocol.md``): one 896-byte
+The same wire format as the NAO v6 (``docs/lola-protocol.md``): one 896-byte
 msgpack sensor frame per 12 ms (13 keys, LoLA's 25-joint order, FSR in kilograms, the
 accelerometer with LoLA's raw sign, i.e. the negated specific force; gyroscope as the IMU frame's
 rates; Angles = torso roll and pitch), one actuator frame back. What it models and what not:
