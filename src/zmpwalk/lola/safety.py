@@ -4,8 +4,8 @@ Everything works in LoLA's 25-joint order (:data:`zmpwalk.lola.protocol.LOLA_JOI
 goes out on the wire, so no path (walk, stand-up, sit-down, watchdog resend) can send a target
 outside the limits.
 
-- Joint limits: the tighter of B-Human's NAO v6 ``jointLimits.cfg`` (docs/lola-protocol.md) and the project's
-  NAO model (``nao.JOINT_LIMITS``), shrunk by :data:`LIMIT_MARGIN`.
+- Joint limits: the tighter of B-Human's NAO v6 ``jointLimits.cfg`` (docs/lola-protocol.md) and
+  the project's NAO model (``nao.JOINT_LIMITS``), shrunk by :data:`LIMIT_MARGIN`.
 - Rate limit: a target moves at most ``max_joint_speed * dt`` per frame from the previous one.
 - Blends: cosine from a start to a goal posture (Nao Devils' stand-up); stiffness ramps linearly.
 - The sitting posture (:data:`SIT_POSTURE`): deep crouch within the limits, arms as they are; the
