@@ -121,6 +121,7 @@ def test_stand_up_ramps_stiffness_and_actuator_frames_stay_in_limits(sock):
     lo = {n: math.radians(a) for n, (a, _) in NOTES_LIMITS_DEG.items()}
     hi = {n: math.radians(b) for n, (_, b) in NOTES_LIMITS_DEG.items()}
     previous = np.array(standing_positions())
+    speed = np.array([min(FAST.max_joint_speed, nao.VELOCITY_LIMITS[n]) for n in NOTES_JOINTS])
     stiffness = []
     for msg in fake.replies:
         assert len(msg["Position"]) == 25 and len(msg["Stiffness"]) == 25
@@ -129,7 +130,7 @@ def test_stand_up_ramps_stiffness_and_actuator_frames_stay_in_limits(sock):
             if name in lo:
                 assert lo[name] - 1e-6 <= pos[i] <= hi[name] + 1e-6, name
         if max(msg["Stiffness"]) > 0:  # the rate limit (limp frames may jump to the measurement)
-            assert np.max(np.abs(pos - previous)) <= FAST.max_joint_speed * 0.012 + 1e-5
+            assert np.all(np.abs(pos - previous) <= speed * 0.012 + 1e-5)
         previous = pos
         stiffness.append(msg["Stiffness"][NOTES_JOINTS.index("LKneePitch")])
         assert len(msg["Chest"]) == 3

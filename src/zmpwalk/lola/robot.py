@@ -99,7 +99,7 @@ class LolaRobot(Robot):
         self.path = str(path)
         self._builder = FrameBuilder(PERIOD, self.cfg.fsr_unit, self.cfg.gyro_z_sign,
                                      min_foot_load)  # fmt: skip
-        self._max_step = self.cfg.max_joint_speed * PERIOD
+        self._max_step = safety.max_steps(self.cfg.max_joint_speed, PERIOD)
         self._fall = safety.FallMonitor(self.cfg.fall_tilt, self.cfg.min_total_load,
                                         self.cfg.lost_load_s, PERIOD)  # fmt: skip
         self._cond = threading.Condition()

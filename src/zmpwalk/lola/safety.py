@@ -6,7 +6,8 @@ outside the limits.
 
 - Joint limits: the tighter of B-Human's NAO v6 ``jointLimits.cfg`` (docs/lola-protocol.md) and
   the project's NAO model (``nao.JOINT_LIMITS``), shrunk by :data:`LIMIT_MARGIN`.
-- Rate limit: a target moves at most ``max_joint_speed * dt`` per frame from the previous one.
+- Rate limit: a target moves at most ``min(max_joint_speed, the joint's no-load speed) * dt`` per
+  frame from the previous one (no-load speeds: ``nao.VELOCITY_LIMITS``, 4.2-8.3 rad/s).
 - Blends: cosine from a start to a goal posture (Nao Devils' stand-up); stiffness ramps linearly.
 - The sitting posture (:data:`SIT_POSTURE`): deep crouch within the limits, arms as they are; the
   robot sits down onto it at ``lola.sit_stiffness``, then goes limp (stiffness 0, positions set to
@@ -29,6 +30,7 @@ __all__ = [
     "ARM_HEAD_MASK",
     "SIT_POSTURE",
     "clip_targets",
+    "max_steps",
     "cosine_blend",
     "preflight",
     "FallMonitor",
@@ -94,9 +96,17 @@ that lowers the torso onto the ground; ASSUMED, not a team's published posture).
 :func:`cosine_blend` keeps them where they were (``ARM_HEAD_MASK``)."""
 
 
-def clip_targets(target: np.ndarray, previous: np.ndarray | None, max_step: float) -> np.ndarray:
+def max_steps(max_speed: float, dt: float) -> np.ndarray:
+    """(25,) largest target change per frame [rad]: ``min(max_speed, the joint's no-load speed
+    in the NAO description) * dt``."""
+    speed = np.array([min(max_speed, nao.VELOCITY_LIMITS[n]) for n in LOLA_JOINTS])
+    return speed * dt
+
+
+def clip_targets(target: np.ndarray, previous: np.ndarray | None, max_step) -> np.ndarray:
     """``target`` (25,) clipped to :data:`LIMITS`, then to ``previous +- max_step`` (the rate
-    limit; none when ``previous`` is None). Non-finite targets raise ``ValueError``."""
+    limit, a number or (25,); none when ``previous`` is None). Non-finite targets raise
+    ``ValueError``."""
     t = np.asarray(target, dtype=float)
     if t.shape != (N_LOLA,):
         raise ValueError(f"targets must have {N_LOLA} LoLA joints, got shape {t.shape}")
