@@ -56,7 +56,7 @@ def _walk(mode: str, seed: int, steps: int, speed: float, root: Path) -> dict:
         "steps_completed": m["steps_completed"], "steps_planned": m["steps_planned"],
         "zmp_rmse_estimated_m": m["zmp_rmse_estimated_m"], "engine_tick_us": m["engine_tick_us"],
         "missed_frames": m["lola"]["missed_frames"], "frame_gaps": m["lola"]["frame_gaps"],
-        "longest_missed_run": m["lola"]["longest_missed_run"],
+        "longest_missed_run": m["lola"]["longest_missed_run"], "stop_reason": m["stop_reason"],
         "max_frame_gap_ms": m["lola"]["max_frame_gap_ms"], "frames": m["lola"]["frames"],
         "sim_fell": s["sim_fell"], "server_late_frames": s["late_frames"],
         "server_frame_bytes": s["frame_bytes"], "server_max_overrun_ms": s["max_overrun_ms"],
@@ -92,11 +92,13 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--speed", type=float, default=0.21)
+    ap.add_argument("--modes", nargs="+", default=["lockstep", "realtime"],
+                    choices=("lockstep", "realtime"))
     ap.add_argument("--out", default="benchmarks/lola_modes.json")
     args = ap.parse_args(argv)
     results = []
     with tempfile.TemporaryDirectory() as tmp:
-        for mode in ("lockstep", "realtime"):
+        for mode in args.modes:
             for seed in args.seeds:
                 results.append(_walk(mode, seed, args.steps, args.speed, Path(tmp)))
                 print(f"{mode} seed {seed}: {results[-1]}", file=sys.stderr)
@@ -104,10 +106,10 @@ def main(argv=None) -> int:
     Path(args.out).write_text(json.dumps({"walks": results, "lola_layer_us": cost}, indent=1))
     print(f"{args.steps} steps at {args.speed} m/s, constrained LMPC, seeds {args.seeds}\n")
     print("| mode | sim. robot fell | backend saw a fall | steps | est. ZMP RMSE x / y [mm] | "
-          "missed frames (resent) | frame gaps > 13.2 ms | frames without reply (server) | "
+          "stopped by the watchdog | missed frames, resent (longest run) | frame gaps > 13.2 ms | frames without reply (server) | "
           "engine tick median / p99 [us] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
-    for mode in ("lockstep", "realtime"):
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for mode in args.modes:
         rows = [r for r in results if r["mode"] == mode]
         est = [r["zmp_rmse_estimated_m"] for r in rows]
         print(f"| {mode} | {sum(r['sim_fell'] for r in rows)}/{len(rows)} "
@@ -115,7 +117,9 @@ def main(argv=None) -> int:
               f"| {statistics.mean(r['steps_completed'] for r in rows):.1f} "
               f"| {1e3 * statistics.mean(e['x'] for e in est):.1f} / "
               f"{1e3 * statistics.mean(e['y'] for e in est):.1f} "
+              f"| {sum('watchdog' in (r['stop_reason'] or '') for r in rows)}/{len(rows)} "
               f"| {sum(r['missed_frames'] for r in rows)} "
+              f"(longest run {max(r['longest_missed_run'] for r in rows)}) "
               f"| {sum(r['frame_gaps'] for r in rows)} "
               f"| {sum(r['server_late_frames'] for r in rows)} "
               f"| {statistics.mean(r['engine_tick_us']['median'] for r in rows):.0f} / "

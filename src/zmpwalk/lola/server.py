@@ -212,9 +212,8 @@ class LolaSimServer:
             next_tick += period
             replied = False
             while True:  # replies until the next tick (real time) or the first one (lockstep)
-                timeout = None if self.lockstep else next_tick - time.monotonic()
-                if timeout is not None and timeout <= 0:
-                    break
+                # past the tick (e.g. this process was not scheduled): still take what has arrived
+                timeout = None if self.lockstep else max(0.0, next_tick - time.monotonic())
                 ready, _, _ = select.select([conn], [], [], timeout)
                 if not ready:
                     break
