@@ -106,7 +106,8 @@ def main(argv=None) -> int:
     Path(args.out).write_text(json.dumps({"walks": results, "lola_layer_us": cost}, indent=1))
     print(f"{args.steps} steps at {args.speed} m/s, constrained LMPC, seeds {args.seeds}\n")
     print("| mode | sim. robot fell | backend saw a fall | steps | est. ZMP RMSE x / y [mm] | "
-          "stopped by the watchdog | missed frames, resent (longest run) | frame gaps > 13.2 ms | frames without reply (server) | "
+          "stopped by the watchdog | missed frames, resent (longest run) | "
+          "frame gaps > 13.2 ms | frames without reply (server) | "
           "engine tick median / p99 [us] |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|")
     for mode in args.modes:
