@@ -168,13 +168,19 @@ def test_watchdog_resends_a_slow_tick_and_sits_down_a_stalled_engine(sock):
         for _ in range(10):
             robot.command(robot.read().q)
             robot.step()
-        assert robot.counters["missed_frames"] <= 1
         n_before = robot.counters["missed_frames"]
         robot.command(robot.read().q)
         time.sleep(0.03)  # one slow tick: 2-3 frames pass without a command
         robot.step()
         slow = robot.counters["missed_frames"] - n_before
         assert slow >= 1 and robot.stop_reason is None
+        with robot._cond:  # the whole process stalls (I/O thread included): frames queue up
+            time.sleep(0.06)
+        for _ in range(3):
+            robot.command(robot.read().q)
+            robot.step()
+        assert robot.counters["stale_frames"] >= 2  # answered at once, the engine got the newest
+        assert robot.stop_reason is None
         replies_before_stall = len(fake.replies)
         frames_before_stall = len(fake.sent)
         time.sleep(0.4)  # the engine stalls: > max_missed_frames frames

@@ -8,7 +8,9 @@ robot's pace, not the computer's.
 Threads: an I/O thread owns the socket. For every frame it receives it (1) decodes it and
 integrates the yaw, (2) checks the chest button and the fall monitor, (3) waits until
 ``lola.deadline_s`` after the frame's arrival for the engine's command and sends it, or resends
-the last command and counts a *missed frame* (Nao Devils' watchdog), and after
+the last command and counts a *missed frame* (Nao Devils' watchdog); frames that queued up
+while the process was stalled are answered at once with the last command (``stale_frames``)
+so that the engine always works on the newest frame; after
 ``lola.max_missed_frames`` missed frames in a row (a stalled engine) it sits the robot down and
 lets it go limp by itself. Every outgoing target goes through
 :func:`zmpwalk.lola.safety.clip_targets` (joint limits and rate limit), whoever produced it.
@@ -26,6 +28,7 @@ yellow sitting down, red fallen, off limp.
 
 from __future__ import annotations
 
+import select
 import socket
 import threading
 import time
@@ -121,7 +124,8 @@ class LolaRobot(Robot):
         self._fall_time: float | None = None
         self._button_was = False
         self.counters = {"frames": 0, "missed_frames": 0, "longest_missed_run": 0,
-                         "frame_gaps": 0, "max_frame_gap_ms": 0.0}  # fmt: skip
+                         "frame_gaps": 0, "max_frame_gap_ms": 0.0,
+                         "stale_frames": 0}  # fmt: skip
         self._missed_run = 0
         self._last_miss_frame = -(10**9)
         self._last_arrival: float | None = None
@@ -371,6 +375,13 @@ class LolaRobot(Robot):
                     position, stiffness, light = self._answer(arrival)
                 self._send(position, stiffness, light)
                 raw = self._receive()
+                while self._frame_waiting():  # behind (a stall): answer stale frames at once
+                    with self._cond:
+                        self._accept_frame(raw)
+                        self.counters["stale_frames"] += 1
+                        position, stiffness, light = self._answer_stale()
+                    self._send(position, stiffness, light)
+                    raw = self._receive()
                 with self._cond:
                     self._accept_frame(raw)
                     self._cond.notify_all()
@@ -380,6 +391,24 @@ class LolaRobot(Robot):
             with self._cond:
                 self._error = exc if isinstance(exc, Exception) else LolaConnectionError(str(exc))
                 self._cond.notify_all()
+
+    def _frame_waiting(self) -> bool:
+        """A whole next frame is already in the socket (the client fell behind LoLA)."""
+        if not select.select([self._sock], [], [], 0.0)[0]:
+            return False
+        try:
+            return len(self._sock.recv(FRAME_SIZE, socket.MSG_PEEK)) == FRAME_SIZE
+        except OSError:
+            return False
+
+    def _answer_stale(self) -> tuple[np.ndarray, np.ndarray, str]:
+        """A frame the engine will never see: in ``command`` mode the last command again (not a
+        watchdog miss: the engine gets the newest frame instead), else the mode's own answer."""
+        if self._mode == "command":
+            measured = np.asarray(self._raw.position, dtype=float)
+            position, stiffness = self._last_sent or (measured, self._raw.stiffness)
+            return position, stiffness, "orange"
+        return self._answer(time.monotonic())
 
     def _answer(self, arrival: float) -> tuple[np.ndarray, np.ndarray, str]:
         """The actuator command for the current frame (under the lock)."""
