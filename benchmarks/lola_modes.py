@@ -57,6 +57,7 @@ def _walk(mode: str, seed: int, steps: int, speed: float, root: Path) -> dict:
         "zmp_rmse_estimated_m": m["zmp_rmse_estimated_m"], "engine_tick_us": m["engine_tick_us"],
         "missed_frames": m["lola"]["missed_frames"], "frame_gaps": m["lola"]["frame_gaps"],
         "longest_missed_run": m["lola"]["longest_missed_run"], "stop_reason": m["stop_reason"],
+        "stale_frames": m["lola"]["stale_frames"],
         "max_frame_gap_ms": m["lola"]["max_frame_gap_ms"], "frames": m["lola"]["frames"],
         "sim_fell": s["sim_fell"], "server_late_frames": s["late_frames"],
         "server_frame_bytes": s["frame_bytes"], "server_max_overrun_ms": s["max_overrun_ms"],

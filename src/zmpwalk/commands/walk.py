@@ -160,7 +160,8 @@ def format_summary(m: dict) -> str:
     if m.get("robot") == "lola":
         lola = m["lola"]
         lines.append(f"  LoLA          {lola['frames']} frames, {lola['missed_frames']} missed "
-                     f"(resent), {lola['frame_gaps']} gaps > 13.2 ms; "
+                     f"(resent), {lola['stale_frames']} stale, {lola['frame_gaps']} gaps > "
+                     "13.2 ms; "
                      f"stopped by: {m['stop_reason']}")
         est = m["zmp_rmse_estimated_m"]
         lines.append(f"  estimated ZMP RMSE x {_num(est['x'], '.1f', 1e3)} mm, y "
