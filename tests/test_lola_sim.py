@@ -95,32 +95,44 @@ def test_controllers_and_lola_backend_run_without_mujoco(tmp_path):
     code = textwrap.dedent(
         f"""
         import dataclasses, json, sys
+        import numpy as np
         sys.modules["mujoco"] = None  # import mujoco -> ImportError
         sys.path.insert(0, {str(TESTS)!r})
         from fake_lola import FakeLola
         from zmpwalk.config import Config
         from zmpwalk.engine.backends import LolaBackend
+        from zmpwalk.engine.controllers import build_controller
+        from zmpwalk.engine.period import retime
         from zmpwalk.engine.run import run_walk
+        from zmpwalk.gait.plan import FootstepPlanner
         from zmpwalk.lola.config import LolaConfig
+        from zmpwalk.model.cart_table import CartTable
+        cfg = retime(Config(), 0.012)
+        model = CartTable.from_config(cfg.model)
+        plan = FootstepPlanner(cfg.gait, 4, (0.1, 0.0, 0.0), ts=0.012).plan
         out = {{}}
-        for i, controller in enumerate(("preview", "lmpc", "lmpc-constrained")):
-            path = {str(tmp_path)!r} + f"/s{{i}}"
-            fake = FakeLola(path)
-            cfg = Config()
-            cfg = dataclasses.replace(
-                cfg, lola=LolaConfig(start_blend_s=0.5, sit_blend_s=0.5),
-                engine=dataclasses.replace(cfg.engine, controller=controller, steps=1))
-            m = run_walk(cfg, {str(tmp_path)!r} + f"/run{{i}}", progress=False,
-                         backend=LolaBackend(path))
-            fake.close()
-            out[controller] = (m["log_rows"], m["max_abs_jerk"]["x"])
+        for name in ("preview", "lmpc", "lmpc-constrained"):  # each controller on a plan
+            c = build_controller(name, model, cfg)
+            x = np.zeros((2, 3))
+            for k in range(0, plan.n_samples - c.length, 10):
+                u = c.step(x, plan.window(k, c.length), np.zeros(2))
+                assert np.all(np.isfinite(u))
+                x = x @ model.A.T + np.outer(u, model.b)
+            out[name] = float(np.abs(x[:, 0]).max())
+        fake = FakeLola({str(tmp_path)!r} + "/s")  # and the whole walk on the LoLA backend
+        cfg = dataclasses.replace(Config(), lola=LolaConfig(start_blend_s=0.5, sit_blend_s=0.5))
+        cfg = dataclasses.replace(cfg, engine=dataclasses.replace(cfg.engine, steps=2))
+        m = run_walk(cfg, {str(tmp_path)!r} + "/run", progress=False, backend=LolaBackend(fake.path))
+        fake.close()
+        out["walk_rows"] = m["log_rows"]
+        out["walk_ts"] = m["config"]["model"]["ts"]
         assert sys.modules["mujoco"] is None
         print(json.dumps(out))
         """
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    rows = json.loads(r.stdout.strip().splitlines()[-1])
-    assert set(rows) == {"preview", "lmpc", "lmpc-constrained"}
-    for n, jerk in rows.values():  # every controller ran its whole plan, finite jerks
-        assert n > 100 and jerk is not None and 0.0 < jerk < 1e3
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for name in ("preview", "lmpc", "lmpc-constrained"):
+        assert 0.0 < out[name] < 1.0  # the CoM moved along the plan, finitely
+    assert out["walk_rows"] > 100 and out["walk_ts"] == 0.012
