@@ -122,7 +122,8 @@ def test_controllers_and_lola_backend_run_without_mujoco(tmp_path):
         fake = FakeLola({str(tmp_path)!r} + "/s")  # and the whole walk on the LoLA backend
         cfg = dataclasses.replace(Config(), lola=LolaConfig(start_blend_s=0.5, sit_blend_s=0.5))
         cfg = dataclasses.replace(cfg, engine=dataclasses.replace(cfg.engine, steps=2))
-        m = run_walk(cfg, {str(tmp_path)!r} + "/run", progress=False, backend=LolaBackend(fake.path))
+        m = run_walk(cfg, {str(tmp_path)!r} + "/run", progress=False,
+                     backend=LolaBackend(fake.path))
         fake.close()
         out["walk_rows"] = m["log_rows"]
         out["walk_ts"] = m["config"]["model"]["ts"]
