@@ -179,6 +179,8 @@ def run(args: argparse.Namespace) -> int:
     from zmpwalk.engine.run import new_run_dir, run_walk
 
     backend = parse_robot(args.robot)
+    if args.video and backend.name != "sim":
+        raise ValueError("--video needs the simulator (--robot sim)")
 
     out = Path(args.out) if args.out else new_run_dir("walk")
     metrics = run_walk(

@@ -192,38 +192,14 @@ def run_walk(
         with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
             while not engine.finished:
                 row = engine.tick()
-                if not robot.has_truth:
-                    row.update(t_truth=row["t"] + cfg.model.ts, torso_tilt=robot.torso_tilt())
-                    log.append(row)
-                    rows.append(row)
-                    if (robot.fallen and fall_stop) or robot.stop_reason:
-                        break
-                    bar.update(engine.k, f"t {row['t']:5.2f} s  step {row['step']}")
-                    continue
-                truth = robot.truth()
-                outside, distance = support.check(truth)
-                row.update(
-                    t_truth=truth.t,
-                    zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
-                    com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
-                    com_true_z=float(truth.com[2]),
-                    foot_left_x=float(truth.foot_pos_left[0]),
-                    foot_left_y=float(truth.foot_pos_left[1]),
-                    foot_right_x=float(truth.foot_pos_right[0]),
-                    foot_right_y=float(truth.foot_pos_right[1]),
-                    torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
-                    force_left_z=float(truth.force_left[2]),
-                    force_right_z=float(truth.force_right[2]),
-                    zmp_outside=outside, zmp_outside_m=distance,
-                    bias_true_x=float(truth.fsr_zmp_bias[0]),
-                    bias_true_y=float(truth.fsr_zmp_bias[1]),
-                )  # fmt: skip
-                row.update(_reference_on_true_feet(row))
+                row.update(_truth_columns(robot, support, row["t"] + cfg.model.ts))
+                if robot.has_truth:
+                    row.update(_reference_on_true_feet(row))
                 log.append(row)
                 rows.append(row)
                 if frames is not None:
                     frames.capture(robot)
-                if robot.fallen and fall_stop:
+                if (robot.fallen and fall_stop) or robot.stop_reason:
                     break
                 bar.update(engine.k, f"t {row['t']:5.2f} s  step {row['step']}")
     except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
@@ -283,6 +259,32 @@ def _video_writer(path: Path):
     from zmpwalk.sim.mujoco.video import VideoWriter
 
     return VideoWriter(path)
+
+
+def _truth_columns(robot, support, t_next: float) -> dict:
+    """The log row's ground-truth columns after the tick's step, where the robot has a truth;
+    else only ``t_truth`` (``t_next``) and the torso tilt the robot measures itself."""
+    if not robot.has_truth:
+        return {"t_truth": t_next, "torso_tilt": robot.torso_tilt()}
+    truth = robot.truth()
+    outside, distance = support.check(truth)
+    row = dict(
+        t_truth=truth.t,
+        zmp_true_x=float(truth.zmp[0]), zmp_true_y=float(truth.zmp[1]),
+        com_true_x=float(truth.com[0]), com_true_y=float(truth.com[1]),
+        com_true_z=float(truth.com[2]),
+        foot_left_x=float(truth.foot_pos_left[0]),
+        foot_left_y=float(truth.foot_pos_left[1]),
+        foot_right_x=float(truth.foot_pos_right[0]),
+        foot_right_y=float(truth.foot_pos_right[1]),
+        torso_z=float(truth.torso_pos[2]), torso_tilt=robot.torso_tilt(),
+        force_left_z=float(truth.force_left[2]),
+        force_right_z=float(truth.force_right[2]),
+        zmp_outside=outside, zmp_outside_m=distance,
+        bias_true_x=float(truth.fsr_zmp_bias[0]),
+        bias_true_y=float(truth.fsr_zmp_bias[1]),
+    )  # fmt: skip
+    return row
 
 
 def _backend_context(backend, robot, columns: dict) -> dict:
