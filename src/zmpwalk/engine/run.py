@@ -230,6 +230,8 @@ def run_walk(
         json.dumps(to_json(result), indent=2, allow_nan=False) + "\n"
     )
     label = f"{cfg.engine.controller}, {cfg.sensors.profile} sensors"
+    if not robot.has_truth:
+        label = f"{cfg.engine.controller}, {backend.name} robot: no ground truth"
     foot_bias = None
     if cfg.sensors.profile == "realistic":
         foot_bias = {"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right}
