@@ -34,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_config_option(p)
     p.add_argument("--seed", type=int, help="seed of the simulated sensor noise")
     p.add_argument("--battery", type=float, default=1.0, help="reported charge 0-1 (default 1)")
+    p.add_argument("--press-chest-at", type=float, metavar="T",
+                   help="press the chest button at simulated time T [s] (rehearse the stop)")
     p.add_argument("--clients", type=int, metavar="N", help="exit after N clients have left")
     p.add_argument("--duration", type=float, metavar="S", help="exit after S simulated seconds")
     p.add_argument("--stats", metavar="FILE.json", help="write the server's counters at exit")
@@ -52,7 +54,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration must be > 0 s, got {args.duration}")
     from zmpwalk.lola.server import LolaSimServer
 
-    server = LolaSimServer(cfg, args.socket, lockstep=args.lockstep, battery=args.battery)
+    if args.press_chest_at is not None and not args.press_chest_at >= 0:
+        raise ValueError(f"--press-chest-at must be >= 0 s, got {args.press_chest_at}")
+    server = LolaSimServer(cfg, args.socket, lockstep=args.lockstep, battery=args.battery,
+                           chest_press_at=args.press_chest_at)  # fmt: skip
     signal.signal(signal.SIGTERM, lambda *_: server.stop())
     mode = "lockstep" if args.lockstep else "real time, 12 ms"
     print(f"lola-sim: simulated NAO v6 on {args.socket} ({mode}); Ctrl-C to stop",

@@ -12,7 +12,8 @@ rates; Angles = torso roll and pitch), one actuator frame back. What it models a
 - a missing key keeps its last value and a late or missing reply keeps the last command, as
   teams observe LoLA to do (unconfirmed for the real LoLA);
 - ``Current`` is reported as 0 and ``Temperature`` 30 C, ``Status`` 0, ``Sonar`` 2.55 m: not
-  modelled; ``Battery`` is ``--battery`` (charge), discharging at 1.5 A;
+  modelled; ``Battery`` is ``--battery`` (charge), discharging at 1.5 A; ``Touch`` is 0 except
+  the chest button during ``--press-chest-at T`` (0.3 s from simulated time T);
 - pacing: real time (a frame every 12 ms of wall clock; a reply that has not arrived by the next
   frame is late, the frame goes out anyway) or ``lockstep`` (the next frame only after a reply:
   as fast as the client, for tests and fast runs);
@@ -48,6 +49,7 @@ from zmpwalk.nao import description as nao
 
 __all__ = ["LolaSimServer"]
 
+CHEST_PRESS_S = 0.3  # [s] how long a --press-chest-at press lasts
 ROBOT_CONFIG = ("ZMPWALKLOLASIM000001", "6.0.0", "ZMPWALKLOLASIMHEAD01", "6.0.0")
 _PROJECT = {n: i for i, n in enumerate(nao.JOINT_NAMES)}
 
@@ -61,9 +63,12 @@ class LolaSimServer:
         path: the Unix socket to listen on (replaced if it exists as a socket).
         lockstep: advance one frame per received reply instead of real time.
         battery: the reported battery charge (0-1).
+        chest_press_at: press the chest button at this simulated time [s] for 0.3 s (to
+            rehearse the stop).
     """
 
-    def __init__(self, cfg: Config, path: str, lockstep: bool = False, battery: float = 1.0):
+    def __init__(self, cfg: Config, path: str, lockstep: bool = False, battery: float = 1.0,
+                 chest_press_at: float | None = None):  # fmt: skip
         from zmpwalk.engine.walk import standing_posture
         from zmpwalk.nao.posture import crouch_posture
         from zmpwalk.sim.mujoco.robot import MujocoNao
@@ -74,6 +79,7 @@ class LolaSimServer:
         if not 0.0 <= battery <= 1.0:
             raise ValueError(f"--battery must be within 0..1, got {battery}")
         self.cfg, self.path, self.lockstep, self.battery = cfg, str(path), lockstep, battery
+        self.chest_press_at = chest_press_at
         q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
         self.robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0)
         m = self.robot.model
@@ -94,6 +100,9 @@ class LolaSimServer:
         f = self.robot.read()
         roll, pitch = roll_pitch(f.imu_rot)
         touch = np.zeros(len(TOUCH_NAMES))
+        at = self.chest_press_at
+        if at is not None and at <= self.robot.time < at + CHEST_PRESS_S:
+            touch[0] = 1.0  # ChestBoard/Button
         return LolaSensors(
             position=to_lola_joints(f.q),
             stiffness=self._stiffness.copy(),
