@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from zmpwalk import __version__
 
-COMMANDS = ("walk", "stand", "lola-sim", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "identify", "lola-sim", "figures", "bench", "config")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,7 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
+from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.lola.config import LolaConfig
 from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
@@ -40,6 +41,7 @@ class Config:
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
     lola: LolaConfig = dataclasses.field(default_factory=LolaConfig)
+    identify: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
 
     def __post_init__(self) -> None:
         """Checks across sections: each physical quantity has one owner, and what depends on
