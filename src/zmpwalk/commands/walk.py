@@ -7,8 +7,11 @@ parses the options and prints the summary. Writes to ``--out DIR`` (default
 ``runs/walk-YYYYmmdd-HHMMSS``): ``metrics.json``, ``log.csv``, ``zmp_x.png``, ``zmp_y.png``,
 ``bias.png`` and, with ``--video``, ``walk.mp4``.
 
-Exit status: 0 after a run (also after a fall, unless ``--fail-on-fall``: then 1), 2 for bad
-options or configuration (nothing is simulated then).
+Exit status (:data:`zmpwalk.commands._options.EXIT_HELP`): 0 after a run (also after a fall,
+unless ``--fail-on-fall``: then 1), 2 for bad options or configuration (nothing is simulated
+then), 3 when the simulation became unstable, 4 for the environment (output not writable,
+``--out`` holding another run without ``--overwrite``, no renderer for ``--video``: the walk
+still runs and writes everything else), 130/143 when interrupted by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -18,7 +21,9 @@ import sys
 from pathlib import Path
 
 from zmpwalk.commands._options import (
+    EXIT_HELP,
     add_config_option,
+    add_output_options,
     add_push_option,
     add_robot_option,
     base_config,
@@ -48,6 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Walk the simulated NAO with the paper's control and estimation scheme and "
         "write metrics.json, log.csv and the Figs. 11-13 style plots to --out DIR. Options "
         "override --config FILE.toml, which overrides the defaults (zmpwalk config).",
+        epilog=EXIT_HELP,
     )
     p.add_argument(
         "--controller",
@@ -70,13 +76,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="flat ground or rough (random steps, robot.ground = uneven)",
     )
     add_config_option(p)
-    p.add_argument("--out", metavar="DIR", help="output folder (default runs/walk-<date-time>)")
+    add_output_options(p, "walk", "metrics.json, log.csv, plots, walk.mp4")
     p.add_argument("--video", action="store_true", help="also write DIR/walk.mp4")
+    p.add_argument("--no-plots", action="store_true", help="no plots (faster; e.g. campaigns)")
     p.add_argument("--seed", type=int, help="seed of the sensor noise and of the rough ground")
     p.add_argument(
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_robot_option(p)
     p.set_defaults(func=run)
 
@@ -128,7 +134,12 @@ def format_summary(m: dict) -> str:
         f"{m['steps_planned']} steps, command vx {cmd['vx']:.3g} m/s vy {cmd['vy']:.3g} m/s "
         f"wz {cmd['wz']:.3g} rad/s"
     )
-    if m["fell"]:
+    if m.get("outcome") == "interrupted":
+        result = (
+            f"INTERRUPTED ({m.get('interrupted_by')}) after {m['steps_completed']}/"
+            f"{m['steps_planned']} steps"
+        )
+    elif m["fell"]:
         result = (
             f"FELL at t = {m['fall_time_s']:.2f} s after {m['steps_completed']}/"
             f"{m['steps_planned']} steps"
@@ -176,19 +187,27 @@ def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
     from zmpwalk.engine.backends import parse_robot
+    from zmpwalk.engine.checks import check_design
+    from zmpwalk.engine.period import retime
     from zmpwalk.engine.run import new_run_dir, run_walk
 
     backend = parse_robot(args.robot)
     if args.video and backend.name != "sim":
         raise ValueError("--video needs the simulator (--robot sim)")
+    check_design(retime(cfg, backend.period(cfg)))  # no design possible: exit 2 naming the key
 
-    out = Path(args.out) if args.out else new_run_dir("walk")
+    out = Path(args.out) if args.out is not None else new_run_dir("walk")
+    if not str(args.out if args.out is not None else out).strip():
+        raise ValueError("--out must name a folder, got ''")
     metrics = run_walk(
         cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
-        stream=sys.stderr, backend=backend,
-    )
+        stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots, backend=backend,
+    )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:
         print("zmpwalk walk: the robot fell (--fail-on-fall)", file=sys.stderr)
         return 1
+    if metrics.get("video_error"):
+        print(f"zmpwalk walk: error: no video: {metrics['video_error']}", file=sys.stderr)
+        return 4
     return 0

@@ -9,7 +9,6 @@ robot has no ground truth, and the FSR ZMP is given in the level frame only.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -18,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from zmpwalk.commands.stand import CSV_COLUMNS, _plot, _stats
 from zmpwalk.config import Config, config_to_mapping
+from zmpwalk.engine.stand import CSV_COLUMNS, _plot, _stats
 
-__all__ = ["run_lola"]
+__all__ = ["run_lola_stand"]
 
 
 def _row(frame, tilt: float) -> list[float]:
@@ -33,21 +32,20 @@ def _row(frame, tilt: float) -> list[float]:
     ]  # fmt: skip
 
 
-def run_lola(args: argparse.Namespace, cfg: Config, pushes) -> int:
-    """The stand on a LoLA robot; writes ``--out`` like the simulated stand."""
+def run_lola_stand(cfg: Config, robot_spec: str, out_dir: str | Path, duration: float) -> dict:
+    """The stand on a LoLA robot (``robot_spec``: ``lola[:PATH]``) for ``duration`` seconds of
+    its frames; writes ``out_dir`` like the simulated stand and returns the metrics."""
     from zmpwalk.engine.backends import parse_robot
     from zmpwalk.engine.period import retime
     from zmpwalk.engine.walk import standing_posture
 
-    if pushes or args.video or args.viewer:
-        raise ValueError("--push, --video and --viewer need the simulator (--robot sim)")
-    backend = parse_robot(args.robot)
+    backend = parse_robot(robot_spec)
     cfg = retime(cfg, backend.period(cfg))
     posture = standing_posture(cfg, backend.base_posture(cfg))
-    out = Path(args.out)
+    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     robot = backend.open(cfg, posture)
-    n_ticks = int(round(args.duration / robot.control_dt))
+    n_ticks = int(round(duration / robot.control_dt))
     rows: list[list[float]] = []
     error: BaseException | None = None
     t_start = time.perf_counter()
@@ -77,7 +75,7 @@ def run_lola(args: argparse.Namespace, cfg: Config, pushes) -> int:
         "fell": bool(robot.fallen),
         "fall_time_s": robot.fall_time,
         "duration_s": len(rows) * robot.control_dt,
-        "requested_duration_s": float(args.duration),
+        "requested_duration_s": float(duration),
         "realtime_factor": len(rows) * robot.control_dt / wall if wall > 0 else None,
         "wall_time_s": wall,
         "sensors": "real robot",
@@ -92,7 +90,7 @@ def run_lola(args: argparse.Namespace, cfg: Config, pushes) -> int:
     if len(rows):
         _plot(out / "cop.png", data[:, 0], level, np.full_like(level, np.nan), robot.fall_time, ())
     print(f"{'FELL' if robot.fallen else 'stood'} for {metrics['duration_s']:.2f} s on "
-          f"{args.robot}; wrote {out}/", file=sys.stderr)  # fmt: skip
+          f"{robot_spec}; wrote {out}/", file=sys.stderr)  # fmt: skip
     if error is not None:
         raise error
-    return 0
+    return metrics
