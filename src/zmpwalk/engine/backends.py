@@ -29,6 +29,10 @@ class SimBackend:
     def period(self, cfg: Config) -> float:
         return cfg.robot.control_dt
 
+    def prepare(self) -> None:
+        """Import the backend (``mujoco``), so that opening it imports nothing."""
+        import zmpwalk.sim.mujoco.robot  # noqa: F401
+
     def base_posture(self, cfg: Config) -> np.ndarray:
         from zmpwalk.nao.posture import crouch_posture
 
@@ -54,6 +58,10 @@ class LolaBackend:
         from zmpwalk.lola.robot import PERIOD
 
         return PERIOD
+
+    def prepare(self) -> None:
+        """Import the backend (``msgpack``), so that opening it imports nothing."""
+        import zmpwalk.lola.robot  # noqa: F401
 
     def base_posture(self, cfg: Config) -> np.ndarray:
         from zmpwalk.nao.posture import crouch_posture

@@ -109,7 +109,8 @@ def _start(cfg: Config, pushes: tuple[Push, ...], backend):
 
     q0 = standing_posture(cfg, backend.base_posture(cfg))
     with signals_deferred():  # a signal inside an extension's import turns into an ImportError
-        robot = backend.open(cfg, q0, pushes)
+        backend.prepare()
+    robot = backend.open(cfg, q0, pushes)  # a real robot's stand-up can be interrupted
     try:
         if abs(robot.control_dt - cfg.model.ts) > 1e-12:
             raise ValueError(f"the robot runs at {robot.control_dt} s, the designs at "
