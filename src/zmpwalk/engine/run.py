@@ -26,6 +26,7 @@ The folder must not hold another run (:func:`~zmpwalk.engine.harness.claim_run_d
 from __future__ import annotations
 
 import dataclasses
+import math
 import signal
 import sys
 import time
@@ -38,6 +39,7 @@ import numpy as np
 
 from zmpwalk.config import Config, config_to_mapping
 from zmpwalk.engine import metrics as walk_metrics
+from zmpwalk.engine.commands import KEY_HELP, STOP, CommandSource, ScheduleSource, Velocity
 from zmpwalk.engine.harness import (
     Interrupted,
     OptionalVideo,
@@ -53,12 +55,15 @@ from zmpwalk.engine.harness import (
 )
 from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
 from zmpwalk.engine.runlog import RunLog
+from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.sim.mujoco.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
 RUN_LOG_COLUMNS = LOG_COLUMNS  # the fields of TickRecord, in order
+
+OPEN_ENDED_STEPS = 16  # the first plan of a walk driven by a command source (then rolling)
 
 FILES = {"metrics": "metrics.json", "log": "log.csv", "zmp_x": "zmp_x.png",
          "zmp_y": "zmp_y.png", "bias": "bias.png", "video": "walk.mp4"}  # fmt: skip
@@ -102,26 +107,6 @@ def _check_arguments(cfg, pushes, out: Path) -> tuple[Push, ...]:
     return pushes
 
 
-def _start(cfg: Config, pushes: tuple[Push, ...], backend):
-    """The backend's robot (default: the simulated NAO) standing in the start posture and the
-    walk engine driving it."""
-    from zmpwalk.engine.walk import WalkEngine, standing_posture
-
-    q0 = standing_posture(cfg, backend.base_posture(cfg))
-    with signals_deferred():  # a signal inside an extension's import turns into an ImportError
-        backend.prepare()
-    robot = backend.open(cfg, q0, pushes)  # a real robot's stand-up can be interrupted
-    try:
-        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
-            raise ValueError(f"the robot runs at {robot.control_dt} s, the designs at "
-                             f"model.ts = {cfg.model.ts} s")  # fmt: skip
-        engine = WalkEngine(cfg, robot, q0)
-    except BaseException:
-        robot.close()
-        raise
-    return engine, robot
-
-
 @dataclasses.dataclass
 class _Walk:
     """The state of one run, filled as it goes (the engine is None if the start failed)."""
@@ -138,7 +123,39 @@ class _Walk:
     wall: float = 0.0
     video: OptionalVideo | None = None
     plots: bool = True
+    commands: CommandSource | None = None
+    target: tuple[float, float, float] | None = None
+    viewer: bool = False
+    start_frame: tuple[float, float, float] = (0.0, 0.0, 0.0)
     backend: object = None
+
+
+def _start(cfg: Config, pushes: tuple[Push, ...], run: _Walk):
+    """The backend's robot (default: the simulated NAO) standing in the start posture and the
+    walk engine driving it (the viewer opened first, so that its keys reach the command source;
+    a target set)."""
+    from zmpwalk.engine.walk import WalkEngine, standing_posture
+
+    backend = run.backend
+    q0 = standing_posture(cfg, backend.base_posture(cfg))
+    with signals_deferred():  # a signal inside an extension's import turns into an ImportError
+        backend.prepare()
+    robot = backend.open(cfg, q0, pushes)  # a real robot's stand-up can be interrupted
+    try:
+        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
+            raise ValueError(f"the robot runs at {robot.control_dt} s, the designs at "
+                             f"model.ts = {cfg.model.ts} s")  # fmt: skip
+        if (run.viewer and hasattr(robot, "open_viewer")
+                and robot.open_viewer(key_callback=getattr(run.commands, "key", None))):
+            print(KEY_HELP, file=run.stream)
+        engine = WalkEngine(cfg, robot, q0)
+        engine.open_ended = run.commands is not None
+        if run.target is not None:
+            engine.set_target(*run.target)
+    except BaseException:
+        robot.close()
+        raise
+    return engine, robot
 
 
 def run_walk(
@@ -150,9 +167,12 @@ def run_walk(
     stream: TextIO | None = None,
     overwrite: bool = False,
     plots: bool = True,
+    commands: CommandSource | None = None,
+    target: tuple[float, float, float] | None = None,
+    viewer: bool = False,
     backend=None,
 ) -> dict:
-    """Walk the simulated NAO (or ``backend``'s robot) under ``cfg``, write the run's files.
+    """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
     Args:
         cfg: the whole configuration (controller, command and steps in ``cfg.engine``; sensors,
@@ -165,6 +185,12 @@ def run_walk(
         stream: where the progress bar and warnings go (default ``sys.stderr``).
         overwrite: replace another run's files in ``out_dir`` (else refused).
         plots: write the plots (``zmp_x.png``, ``zmp_y.png``, ``bias.png``).
+        commands: a command source polled every tick (:mod:`zmpwalk.engine.commands`; a
+            schedule, the viewer's keyboard); the walk then lasts until it stands (a schedule
+            ending on 0,0,0, a stop key) or ``engine.max_duration_s``.
+        target: walk to this torso pose (x, y, theta) of the start frame and stop there.
+        viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
+            walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
         backend: the robot (:mod:`zmpwalk.engine.backends`; default the simulator). Every
             design is retimed to its control period (:func:`zmpwalk.engine.period.retime`);
             truth columns are filled only where it has them (``Robot.has_truth``).
@@ -182,22 +208,35 @@ def run_walk(
     out = Path(out_dir)
     pushes = _check_arguments(cfg, pushes, out)
     stream = sys.stderr if stream is None else stream
+    if viewer:
+        from zmpwalk.sim.mujoco.robot import has_display
+
+        if not has_display():
+            warn(stream, "no display for the viewer, running headless")
+            viewer = False
     from zmpwalk.engine.backends import SimBackend
     from zmpwalk.engine.period import retime
 
     backend = SimBackend() if backend is None else backend
     cfg = retime(cfg, backend.period(cfg))
-    run = _Walk(cfg, out, pushes, stream, plots=plots, backend=backend)
+    cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
+    for message in warnings:
+        warn(stream, message)
+    run = _Walk(cfg, out, pushes, stream, plots=plots, commands=commands, target=target,
+                viewer=viewer, backend=backend)  # fmt: skip
     t_start = time.perf_counter()
     claimed = False
     try:
         with signals_deferred():  # once the folder is ours, any end writes its metrics
             claim_run_dir(out, overwrite)
             claimed = True
-        run.engine, run.robot = _start(cfg, pushes, backend)
+        run.engine, run.robot = _start(cfg, pushes, run)
         for message in run.engine.clip_messages:
             warn(stream, message)
-        run.heading = _heading(run.robot.truth()) if run.robot.has_truth else 0.0
+        run.engine.messages.clear()
+        if run.robot.has_truth:
+            run.start_frame = _start_frame(run.robot.truth())
+        run.heading = run.start_frame[2]
         run.video = OptionalVideo(out / FILES["video"], stream, enabled=video)
         _drive(run, progress)
     except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
@@ -224,12 +263,16 @@ def _drive(run: _Walk, progress: bool) -> None:
     engine, robot, cfg = run.engine, run.robot, run.cfg
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
     fall_stop = cfg.engine.fall_stop
+    max_ticks = round(cfg.engine.max_duration_s / cfg.model.ts)
     bar = ProgressBar(
-        engine.plan.n_samples, f"walk {cfg.engine.controller}", run.stream, enabled=progress
-    )
+        min(engine.plan.n_samples, max_ticks + 400), f"walk {cfg.engine.controller}", run.stream,
+        enabled=progress,
+    )  # fmt: skip
     try:
         with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log:
             while not engine.finished:
+                if run.commands is not None or engine.k >= max_ticks:
+                    _steer(engine, run.commands, engine.k >= max_ticks, run.stream)
                 record = engine.tick()
                 if robot.has_truth:
                     truth = robot.truth()
@@ -283,6 +326,8 @@ def _finish(run: _Walk) -> dict:
         wall_time_s=run.wall,
         heading=run.heading,
     )
+    if run.engine is not None:
+        result.update(_poses(run.engine, columns, run.start_frame))
     result.update(_context(run, plan))
     if robot is not None:
         result.update(_backend_context(run.backend, robot, columns))
@@ -384,3 +429,77 @@ def _context(run: _Walk, plan) -> dict:
         "files": _files(run.out),
         "config": config_to_mapping(cfg),
     }
+
+
+def _start_frame(truth) -> tuple[float, float, float]:
+    """The start frame: the true feet's midpoint, x along their mean yaw."""
+    return (
+        0.5 * (truth.foot_pos_left[0] + truth.foot_pos_right[0]),
+        0.5 * (truth.foot_pos_left[1] + truth.foot_pos_right[1]),
+        _heading(truth),
+    )
+
+
+def steered_config(
+    cfg: Config, commands: CommandSource | None, target, viewer: bool
+) -> tuple[Config, CommandSource | None, list[str]]:
+    """The configuration a steered walk runs with, its command source, and the warnings.
+
+    With a command source, a target or the viewer the walk's length comes from them
+    (``engine.max_duration_s`` at most) and the engine starts from a zero command; the gait is
+    the default one if every known command fits its timing, else the fast one
+    (:func:`zmpwalk.gait.envelope.gait_for_commands`; a keyboard can ask anything). Schedule
+    values beyond the envelope give a clip warning here, before the walk.
+    """
+    from zmpwalk.engine.commands import KeyboardSource
+
+    if target is not None:
+        values = tuple(float(v) for v in target)
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise ValueError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
+    if viewer and commands is None:
+        commands = KeyboardSource()
+    if commands is None and target is None:  # one command: the fast gait only if it needs it
+        eng = cfg.engine
+        gait = gait_for_commands(cfg.gait, [(eng.speed, eng.lateral, eng.turn)])
+        return dataclasses.replace(cfg, gait=gait), None, []
+    known = commands.commands if isinstance(commands, ScheduleSource) else []
+    live = commands is not None and not isinstance(commands, ScheduleSource)
+    gait = gait_for_commands(cfg.gait, [tuple(c) for c in known], live=live)
+    warnings = []
+    for t, v in getattr(commands, "rows", []):
+        clip = envelope_clip(*v, gait)
+        if clip.clipped:
+            warnings.append(f"--commands t = {t:g} s: {clip.message()}")
+    # a rolling horizon of steps when commands arrive while walking (WalkEngine.open_ended)
+    steps = OPEN_ENDED_STEPS if commands is not None else 2
+    engine = dataclasses.replace(cfg.engine, speed=0.0, lateral=0.0, turn=0.0, steps=steps)
+    return dataclasses.replace(cfg, gait=gait, engine=engine), commands, warnings
+
+
+def _steer(engine, commands, out_of_time: bool, stream) -> None:
+    """One poll of the command source (and the stop at the maximum duration)."""
+    if out_of_time:
+        if not engine.planner.stopped:
+            warn(stream, "the walk reached engine.max_duration_s: stopping")
+            engine.stop()
+        return
+    cmd = commands.poll(engine.k * engine.model.ts)
+    if cmd is STOP:
+        engine.stop()
+    elif isinstance(cmd, Velocity):
+        engine.set_command(cmd.vx, cmd.vy, cmd.wz)
+        if isinstance(commands, ScheduleSource):  # its clips were reported before the walk
+            engine.messages.clear()
+        for message in engine.messages:
+            warn(stream, f"t = {engine.k * engine.model.ts:.2f} s: {message}")
+        engine.messages.clear()
+
+
+def _poses(engine, columns: dict, start_frame) -> dict:
+    torso = np.column_stack([columns["torso_x"], columns["torso_y"], columns["torso_yaw"]])
+    if len(torso) == 0:
+        odometry = (math.nan, math.nan, math.nan)
+    else:
+        odometry = (columns["odom_x"][-1], columns["odom_y"][-1], columns["odom_yaw"][-1])
+    return walk_metrics.pose_metrics(torso, engine.commanded_pose(), odometry, start_frame)
