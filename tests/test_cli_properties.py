@@ -74,6 +74,9 @@ def _outside(meta: dict, integer: bool) -> list:
 def bad_values(hint, meta: dict) -> list:
     """Values no key of this type and range accepts."""
     nonsense = [{"a": 1}, [1, 2, 3, 4, 5]]
+    args = typing.get_args(hint)
+    if type(None) in args:  # an optional value (``float | None``): bad as its type is
+        (hint,) = [a for a in args if a is not type(None)]
     if hint is bool:
         return [1, "yes", 0.5, *nonsense]
     if hint is str:
