@@ -172,7 +172,7 @@ def test_set_command_turns_the_walk_and_stop_ends_standing():
     left, right = engine.plan.final_stance
     assert abs(right.relative(left)[2]) < 1e-9
     # odometry vs truth over the walk: within a centimetre and 2 degrees
-    odo = np.array([rows[-1]["odom_x"], rows[-1]["odom_y"], rows[-1]["odom_yaw"]])
+    odo = np.array([rows[-1].odom_x, rows[-1].odom_y, rows[-1].odom_yaw])
     true = _torso(robot)
     assert np.hypot(*(odo[:2] - true[:2])) < 0.01 and abs(odo[2] - true[2]) < math.radians(2)
 

@@ -416,10 +416,20 @@ def steered_config(
             raise ValueError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
     if viewer and commands is None:
         commands = KeyboardSource()
-    if commands is None and target is None:  # one command: the fast gait only if it needs it
+    if commands is None and target is None:
+        # one command: the fast gait if it needs it and it is inside the fast gait's envelope
+        # (a command beyond the envelope is clipped on the default timing, as before)
         eng = cfg.engine
-        gait = gait_for_commands(cfg.gait, [(eng.speed, eng.lateral, eng.turn)])
-        return dataclasses.replace(cfg, gait=gait), None, []
+        command = (eng.speed, eng.lateral, eng.turn)
+        gait = gait_for_commands(cfg.gait, [command])
+        if gait is not cfg.gait and envelope_clip(*command, gait).clipped:
+            gait = cfg.gait
+        clip = envelope_clip(*command, gait)  # the axes share the envelope's budget
+        if "budget" not in clip.clipped_axes:
+            return dataclasses.replace(cfg, gait=gait), None, []
+        vx, vy, wz = clip.applied
+        engine = dataclasses.replace(cfg.engine, speed=vx, lateral=vy, turn=wz)
+        return dataclasses.replace(cfg, gait=gait, engine=engine), None, [clip.message()]
     known = commands.commands if isinstance(commands, ScheduleSource) else []
     live = commands is not None and not isinstance(commands, ScheduleSource)
     gait = gait_for_commands(cfg.gait, [tuple(c) for c in known], live=live)

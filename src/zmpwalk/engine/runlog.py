@@ -51,9 +51,13 @@ class RunLog:
             out = [getattr(row, c) for c in self.columns]
         else:
             out = self._from_mapping(row)
-        self._writer.writerow(
-            [f"{v:.9g}" if isinstance(v, float) else v for v in out]  # compact, lossless enough
-        )
+        try:  # the text buffer may write to the disk here too, not only in flush()
+            self._writer.writerow(
+                [f"{v:.9g}" if isinstance(v, float) else v for v in out]  # compact, lossless
+            )
+        except OSError:
+            self._cut_back()
+            raise
         self.rows += 1
         self._pending += 1
         if self._pending >= self.flush_every:
