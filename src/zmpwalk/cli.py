@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from zmpwalk import __version__
 
-COMMANDS = ("walk", "stand", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "sweep", "figures", "bench", "config")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -129,6 +129,8 @@ def run_walk(
     video: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
+    log: bool = True,
+    plots: bool = True,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
@@ -140,6 +142,8 @@ def run_walk(
         video: also write ``walk.mp4``.
         progress: draw a progress bar on ``stream``.
         stream: where the progress bar and warnings go (default ``sys.stderr``).
+        log: write ``log.csv`` (campaigns skip it; the metrics do not depend on it).
+        plots: write the plots (campaigns skip them).
 
     Returns:
         The metrics (as written to ``metrics.json``).
@@ -190,7 +194,8 @@ def run_walk(
     t_start = time.perf_counter()
     try:
         writer = _video_writer(out / FILES["video"]) if video else nullcontext()
-        with RunLog(out / FILES["log"], RUN_LOG_COLUMNS) as log, writer as frames:
+        run_log = RunLog(out / FILES["log"], RUN_LOG_COLUMNS) if log else nullcontext()
+        with run_log as log_file, writer as frames:
             while not engine.finished:
                 row = engine.tick()
                 truth = robot.truth()
@@ -212,7 +217,8 @@ def run_walk(
                     bias_true_y=float(truth.fsr_zmp_bias[1]),
                 )  # fmt: skip
                 row.update(_reference_on_true_feet(row))
-                log.append(row)
+                if log_file is not None:
+                    log_file.append(row)
                 rows.append(row)
                 if frames is not None:
                     frames.capture(robot)
@@ -240,6 +246,11 @@ def run_walk(
         heading=heading,
     )
     result.update(_context(cfg, engine, pushes, rows, out, video))
+    if not log:
+        del result["files"]["log"]
+    if not plots:
+        for name in ("zmp_x", "zmp_y", "bias"):
+            del result["files"][name]
     if error is not None:
         result["error"] = f"{type(error).__name__}: {error}"
     (out / FILES["metrics"]).write_text(
@@ -250,7 +261,8 @@ def run_walk(
     if cfg.sensors.profile == "realistic":
         foot_bias = {"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right}
     try:
-        _write_plots(out, columns, label, result["fall_time_s"], pushes, foot_bias)
+        if plots:
+            _write_plots(out, columns, label, result["fall_time_s"], pushes, foot_bias)
     except Exception as plot_error:  # noqa: BLE001
         if error is None:
             raise
