@@ -189,8 +189,9 @@ def plot_push_survival(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool
     r_edges = _edges(sizes, lower=0.0)
     plt = _pyplot()
     fig, axes = plt.subplots(len(controllers), len(phases), subplot_kw={"projection": "polar"},
-                             figsize=(3.6 * len(phases) + 1.2, 3.7 * len(controllers) + 0.6),
-                             squeeze=False)  # fmt: skip
+                             figsize=(max(7.0, 3.6 * len(phases) + 1.2),
+                                      3.6 * len(controllers) + 1.0),
+                             squeeze=False, layout="constrained")  # fmt: skip
     unit = "N s" if size == "push.impulse_ns" else "N"
     mesh = None
     for i, ctrl in enumerate(controllers):
@@ -206,37 +207,43 @@ def plot_push_survival(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool
                         rate[a, b] = pivot.loc[s, d]
             mesh = ax.pcolormesh(theta_edges, r_edges, rate, cmap="RdYlGn", vmin=0, vmax=1,
                                  shading="flat")  # fmt: skip
-            _threshold_line(ax, g, size, directions, theta_edges, r_edges[0])
+            _threshold_line(ax, g, size, directions, theta_edges, sizes, r_edges)
             ax.set_theta_zero_location("N")
             ax.set_theta_direction(1)  # counter-clockwise: 90 deg (left, +y) on the left
             ax.set_xticks(np.radians(directions))
-            ax.set_xticklabels([f"{d:g}°" for d in directions], fontsize=8)
+            ax.set_xticklabels([_direction_label(d) for d in directions], fontsize=8)
             ax.set_ylim(0, r_edges[-1])
             ax.tick_params(axis="y", labelsize=7)
-            ax.set_title(f"{ctrl}\n{ph}", fontsize=10)
-    fig.suptitle(f"push survival: fraction of runs standing (radius: push {size[5:]} [{unit}], "
-                 "angle: direction, 0° forward, 90° left)", fontsize=10)  # fmt: skip
+            ax.set_title(f"{ctrl}, {ph}", fontsize=10, pad=14)
+    fig.suptitle(f"push survival: fraction of runs standing\nradius: push {size[5:]} [{unit}]; "
+                 "angle: push direction; black: every run stands inside", fontsize=10)  # fmt: skip
     fig.colorbar(mesh, ax=axes, shrink=0.6, label="survival rate")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return True
 
 
-def _threshold_line(ax, rows, size, directions, theta_edges, r0) -> None:
-    """Black outline of the survival threshold per direction (a step line over its wedge)."""
+def _threshold_line(ax, rows, size, directions, theta_edges, sizes, r_edges) -> None:
+    """Black outline of the survival threshold per direction: the outer edge of the last
+    push size at and below which every run stood."""
     th, r = [], []
     for b, d in enumerate(directions):
         g = rows[rows["push.direction_deg"].astype(float) % 360 == d]
         value = survival_threshold(g, size) if len(g) else None
-        value = r0 if value is None else value
-        th += [theta_edges[b], theta_edges[b + 1]]
-        r += [value, value]
-    ax.plot(th, r, color="black", linewidth=1.2)
+        edge = r_edges[0] if value is None else r_edges[int(np.searchsorted(sizes, value)) + 1]
+        th += list(np.linspace(theta_edges[b], theta_edges[b + 1], 12))
+        r += [edge] * 12
+    ax.plot(th, r, color="black", linewidth=1.4)
+
+
+def _direction_label(d: float) -> str:
+    names = {0.0: " fwd", 90.0: " left", 180.0: " back", 270.0: " right"}
+    return f"{d:g}°{names.get(float(d), '')}"
 
 
 def _other_axes(table: pd.DataFrame, spec: SweepSpec) -> list[str]:
-    return [a for a in spec.axis_names
-            if a in table and a != "engine.controller" and table[a].map(_key).nunique() > 1]  # fmt: skip
+    return [a for a in spec.axis_names if a in table and a != "engine.controller"
+            and table[a].map(_key).nunique() > 1]  # fmt: skip
 
 
 def plot_distributions(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool:

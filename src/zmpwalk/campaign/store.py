@@ -22,7 +22,8 @@ import pyarrow.parquet as pq
 __all__ = ["ResultStore", "read_results", "RESULTS_NAME"]
 
 RESULTS_NAME = "results.parquet"
-STRING_COLUMNS = ("run_key", "error", "warnings", "worker", "run_spec", "controller", "sensors",
+STRING_COLUMNS = ("run_key", "error", "warnings", "worker", "run_spec", "zmpwalk_version",
+                  "controller", "sensors",
                   "terrain", "clipped_commands", "qp_status_counts", "qp_statuses")  # fmt: skip
 BOOL_COLUMNS = ("fell",)
 

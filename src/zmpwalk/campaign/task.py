@@ -13,6 +13,7 @@ import io
 import json
 import math
 import os
+import resource
 import socket
 import tempfile
 import time
@@ -57,6 +58,12 @@ def _worker_name() -> str:
         return f"local:{socket.gethostname()}:{os.getpid()}"
 
 
+def _version() -> str:
+    from zmpwalk import __version__
+
+    return __version__
+
+
 def row_from_metrics(task: dict, metrics: dict, error: str | None, wall: float, warnings: str):
     """The table row of a run (column meanings in docs/campaigns.md)."""
     push = task.get("push")
@@ -73,6 +80,7 @@ def row_from_metrics(task: dict, metrics: dict, error: str | None, wall: float, 
     row.update(
         task_wall_s=wall,
         worker=_worker_name(),
+        zmpwalk_version=_version(),
         error=error,
         warnings=warnings or None,
         run_spec=json.dumps({"config": task["config"], "push": push}, sort_keys=True),
@@ -108,4 +116,7 @@ def run_task(task: dict) -> dict:
     warnings = "\n".join(
         line for line in stream.getvalue().splitlines() if not line.startswith("walk ended by")
     )
-    return row_from_metrics(task, metrics, error, time.perf_counter() - t0, warnings)
+    row = row_from_metrics(task, metrics, error, time.perf_counter() - t0, warnings)
+    # peak resident memory of the worker process so far (Linux: KiB) [MiB]
+    row["worker_peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return row

@@ -78,7 +78,10 @@ def _stepped(name: str, table: dict) -> tuple:
         raise SpecError(f"{name}: num must be an integer from 1 to 100000, got {num!r}")
     if num == 1:
         return (start,)
-    return tuple(round(float(v), 12) for v in np.linspace(start, stop, num))
+    values = [round(float(v), 12) for v in np.linspace(start, stop, num)]
+    if isinstance(start, int) and isinstance(stop, int) and all(v.is_integer() for v in values):
+        return tuple(int(v) for v in values)
+    return tuple(values)
 
 
 def parse_axis(name: str, raw: Any) -> AxisValues:
