@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import platform
 import random
 import resource
@@ -56,6 +57,7 @@ def main(argv=None) -> int:
     results = {"machine": {"cpu": platform.processor() or platform.machine(),
                            "python": platform.python_version()},
                "spec": args.spec, "runs": len(spec.runs), "modes": {}}  # fmt: skip
+    results["load_average_before"] = os.getloadavg()
     for mode, workers in (("loop", 0), ("dask-1", 1), ("dask-2", 2)):
         with tempfile.TemporaryDirectory(prefix="zmpwalk-throughput-") as tmp:
             t0 = time.perf_counter()
@@ -69,6 +71,7 @@ def main(argv=None) -> int:
             "task_wall_s_sum": float(task.sum()), "fell": int(table["fell"].sum()),
         }  # fmt: skip
         print(f"{mode}: {wall:.1f} s for {len(spec.runs)} runs", file=sys.stderr)
+    results["load_average_after"] = os.getloadavg()
     results["cluster_startup_s"] = {str(n): _cluster_startup(n) for n in (1, 2)}
     # peak memory of this process, which ran the loop's walks (ru_maxrss: KiB on Linux)
     results["loop_peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -83,7 +86,9 @@ def main(argv=None) -> int:
     start = results["cluster_startup_s"]
     print(f"\nLocalCluster start + shutdown: {start['1']:.1f} s (1 worker), "
           f"{start['2']:.1f} s (2 workers); loop process peak RSS "
-          f"{results['loop_peak_rss_mib']:.0f} MiB")  # fmt: skip
+          f"{results['loop_peak_rss_mib']:.0f} MiB; load average before / after "
+          f"{results['load_average_before'][0]:.1f} / {results['load_average_after'][0]:.1f} "
+          "(1 min; the machine is shared)")  # fmt: skip
     return 0
 
 
