@@ -46,7 +46,7 @@ def assert_reachable(support: Footstep, target: Footstep, cfg: GaitConfig = CFG)
 
 def test_nao_geometry_matches_the_parameter_file():
     data = json.loads(
-        resources.files("zmpwalk.robot").joinpath("data/nao_parameters.json").read_text()
+        resources.files("zmpwalk.nao").joinpath("data/nao_parameters.json").read_text()
     )
     left = data["sole"]["left"]
     assert CFG.sole_length == pytest.approx(left["x_max"] - left["x_min"])
@@ -113,7 +113,7 @@ def test_bad_arguments_are_rejected():
         ({"initial_stand_s": -1.0}, "initial_stand_s"),
         ({"feet_separation": 0.2}, "feet_separation"),
         ({"min_feet_separation": 0.09}, "min_feet_separation"),
-        ({"zmp_offset_y": 0.039, "sole_width": 0.07, "min_feet_separation": 0.08}, "zmp_offset_y"),
+        ({"zmp_offset_y": 0.045}, "zmp_offset_y"),
     ],
 )
 def test_bad_config_names_the_field(kwargs, word):

@@ -18,9 +18,9 @@ from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
-from zmpwalk.model.config import ModelConfig
-from zmpwalk.robot.config import RobotConfig, SensorConfig
+from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
+from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 
 __all__ = ["Config", "ConfigError", "load_config", "config_from_mapping", "config_to_mapping"]
 
@@ -30,6 +30,7 @@ class Config:
     """All tunables, with the paper's defaults."""
 
     model: ModelConfig = dataclasses.field(default_factory=ModelConfig)
+    plant: PlantConfig = dataclasses.field(default_factory=PlantConfig)
     preview: PreviewConfig = dataclasses.field(default_factory=PreviewConfig)
     lmpc: LMPCConfig = dataclasses.field(default_factory=LMPCConfig)
     estimation: EstimationConfig = dataclasses.field(default_factory=EstimationConfig)
@@ -37,6 +38,16 @@ class Config:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
+
+    def __post_init__(self) -> None:
+        """Checks across sections: each physical quantity has one owner, and what depends on
+        it must agree with it."""
+        if abs(self.model.ts - self.robot.control_dt) > 1e-12:
+            raise ConfigError(
+                f"model.ts = {self.model.ts!r} s must equal robot.control_dt = "
+                f"{self.robot.control_dt!r} s: every controller and estimator is designed for "
+                "the period the robot runs at (set both)"
+            )
 
 
 def config_from_mapping(data: Mapping[str, Any]) -> Config:
