@@ -68,7 +68,7 @@ def check_push_value(name: str, value: Any) -> None:
 
 def _phase_start(cfg, phase: str, after_s: float) -> float:
     """Start time [s] of ``phase`` in the first full step beginning at or after ``after_s``."""
-    from zmpwalk.gait.plan import PhaseTiming
+    from zmpwalk.gait import PhaseTiming
 
     try:
         timing = PhaseTiming.from_config(cfg.gait, cfg.model.ts)
@@ -121,7 +121,7 @@ def resolve_push(cfg, values: dict) -> dict:
 
 
 def _planned_duration(cfg) -> float:
-    from zmpwalk.gait.plan import PhaseTiming
+    from zmpwalk.gait import PhaseTiming
 
     timing = PhaseTiming.from_config(cfg.gait, cfg.model.ts)
     return timing.n_samples(cfg.engine.steps) * cfg.model.ts

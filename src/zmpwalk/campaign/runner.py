@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -149,6 +151,24 @@ def _results_loop(todo: list[RunSpec]):
         yield run, run_task(run.task())
 
 
+def _stop_on_sigterm() -> Callable[[], None]:
+    """SIGTERM (and SIGINT, also when a background shell ignores it) stop the sweep like Ctrl-C:
+    finished rows are kept and merged. Returns the function that restores the old handlers."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGINT)}
+
+    def restore() -> None:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+    return restore
+
+
 def run_sweep(
     spec: SweepSpec,
     out_dir: str | Path,
@@ -191,6 +211,7 @@ def run_sweep(
         kind = f"scheduler {scheduler}" if scheduler else "a local Dask cluster"
         print(f"sweep: {cluster.n_workers} worker(s) on {kind}", file=stream)
     outcome = SweepOutcome(len(spec.runs), done, 0, 0, out, 0.0)
+    restore = _stop_on_sigterm()
     bar = _progress(len(todo), progress, stream)
     results = _results_loop(todo) if cluster is None else _results_dask(cluster, todo)
     try:
@@ -208,6 +229,7 @@ def run_sweep(
     except KeyboardInterrupt:
         outcome.interrupted = True
     finally:
+        restore()
         bar.close()
         results.close()
         if cluster is not None:

@@ -92,7 +92,7 @@ def run_task(task: dict) -> dict:
     """Run one walk (``task`` from :meth:`zmpwalk.campaign.spec.RunSpec.task`) -> its row."""
     from zmpwalk.config import config_from_mapping
     from zmpwalk.engine.run import run_walk
-    from zmpwalk.robot.disturbances import Push
+    from zmpwalk.sim.mujoco.disturbances import Push
 
     t0 = time.perf_counter()
     stream = io.StringIO()
