@@ -214,15 +214,18 @@ def run_sweep(
     restore = _stop_on_sigterm()
     bar = _progress(len(todo), progress, stream)
     results = _results_loop(todo) if cluster is None else _results_dask(cluster, todo)
+    fell = 0
     try:
         for _run, row in results:
             store.append([row])
             outcome.ran += 1
             outcome.failed += row.get("error") is not None
+            fell += row.get("fell") is True
             if on_row is not None:
                 on_row(row)
-            bar.set_postfix_str(f"done {outcome.ran - outcome.failed}, failed {outcome.failed}, "
-                                f"left {len(todo) - outcome.ran}", refresh=False)  # fmt: skip
+            bar.set_postfix_str(f"done {outcome.ran - outcome.failed} (fell {fell}), failed "
+                                f"{outcome.failed}, left {len(todo) - outcome.ran}",
+                                refresh=False)  # fmt: skip
             bar.update(1)
             if store.parts_since_compaction >= compact_every:
                 store.compact()
