@@ -31,7 +31,7 @@ __all__ = ["summarize", "write_report", "plot_push_survival", "plot_distribution
 METRICS = {"zmp_rmse_m_x": ("ZMP RMSE x [mm]", 1e3), "zmp_rmse_m_y": ("ZMP RMSE y [mm]", 1e3),
            "mean_speed_mps": ("mean speed [m/s]", 1.0)}  # fmt: skip
 SIZE_AXES = ("push.impulse_ns", "push.force_n")
-MAX_BOX_VALUES = 12
+MAX_BOX_VALUES = 16
 
 
 def _pyplot():
