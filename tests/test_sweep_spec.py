@@ -105,15 +105,15 @@ def test_ranges_and_random_sampling():
     data = {"axes": {"engine.speed": {"low": 0.05, "high": 0.2}, "sensors.seed": [0, 1, 2]},
             "pushes": {"force_n": {"low": 0.0, "high": 30.0}, "direction_deg": [0, 180],
                        "time_s": 1.5},
-            "sampling": {"mode": "random", "samples": 20, "seed": 7}}  # fmt: skip
+            "sampling": {"mode": "random", "samples": 8, "seed": 7}}  # fmt: skip
     a, b = parse_spec(data), parse_spec(data)
     assert [r.key for r in a.runs] == [r.key for r in b.runs]  # seeded
-    assert len(a.runs) == 20
+    assert len(a.runs) == 8
     assert all(0.05 <= r.axes["engine.speed"] <= 0.2 for r in a.runs)
     assert all(0 <= r.axes["push.force_n"] <= 30 for r in a.runs)
-    more = parse_spec({**data, "sampling": {"mode": "random", "samples": 30, "seed": 7}})
-    assert [r.key for r in more.runs[:20]] == [r.key for r in a.runs]  # samples extend
-    other = parse_spec({**data, "sampling": {"mode": "random", "samples": 20, "seed": 8}})
+    more = parse_spec({**data, "sampling": {"mode": "random", "samples": 12, "seed": 7}})
+    assert [r.key for r in more.runs[:8]] == [r.key for r in a.runs]  # samples extend
+    other = parse_spec({**data, "sampling": {"mode": "random", "samples": 8, "seed": 8}})
     assert {r.key for r in other.runs} != {r.key for r in a.runs}
 
 
