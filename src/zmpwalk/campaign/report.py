@@ -188,6 +188,8 @@ def plot_push_survival(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool
     theta_edges = np.radians(_edges(directions)) if len(directions) > 1 else np.radians([0, 360])
     r_edges = _edges(sizes, lower=0.0)
     plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
     fig, axes = plt.subplots(len(controllers), len(phases), subplot_kw={"projection": "polar"},
                              figsize=(max(7.0, 3.6 * len(phases) + 1.2),
                                       3.6 * len(controllers) + 1.0),
@@ -213,6 +215,8 @@ def plot_push_survival(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool
             ax.set_xticks(np.radians(directions))
             ax.set_xticklabels([_direction_label(d) for d in directions], fontsize=8)
             ax.set_ylim(0, r_edges[-1])
+            ax.yaxis.set_major_locator(MaxNLocator(4))
+            ax.set_rlabel_position(22.5)
             ax.tick_params(axis="y", labelsize=7)
             ax.set_title(f"{ctrl}, {ph}", fontsize=10, pad=14)
     fig.suptitle(f"push survival: fraction of runs standing\nradius: push {size[5:]} [{unit}]; "
