@@ -24,7 +24,8 @@ __all__ = ["ResultStore", "read_results", "RESULTS_NAME"]
 RESULTS_NAME = "results.parquet"
 STRING_COLUMNS = ("run_key", "error", "warnings", "worker", "run_spec", "zmpwalk_version",
                   "controller", "sensors",
-                  "terrain", "clipped_commands", "qp_status_counts", "qp_statuses")  # fmt: skip
+                  "terrain", "clipped_commands", "qp_status_counts", "qp_statuses", "outcome",
+                  "interrupted_by", "video_error")  # fmt: skip
 BOOL_COLUMNS = ("fell",)
 
 

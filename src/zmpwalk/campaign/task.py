@@ -2,8 +2,9 @@
 
 :func:`run_task` is what the Dask workers execute (it takes and returns plain data). The walk is
 :func:`zmpwalk.engine.run.run_walk` exactly as ``zmpwalk walk`` runs it, in a temporary folder,
-without the per-tick log and the plots (``log=False, plots=False``: the metrics do not depend on
-them). An exception of the walk does not fail the task: the row carries its text in ``error``
+without the plots (``plots=False``: the metrics do not depend on them; its ``log.csv`` goes
+with the temporary folder). An exception of the walk does not fail the task: the row carries
+its text in ``error``
 (and whatever metrics were written before it).
 """
 
@@ -106,7 +107,7 @@ def run_task(task: dict) -> dict:
             if push is not None:
                 pushes = [Push(push["start_s"], push["duration_s"], tuple(push["force_n"]))]
             metrics = run_walk(cfg, tmp, pushes=pushes, progress=False, stream=stream,
-                               log=False, plots=False)  # fmt: skip
+                               plots=False)  # fmt: skip
         except Exception as exc:  # noqa: BLE001 - a failed run is a row with its error text
             error = f"{type(exc).__name__}: {exc}"
             written = Path(tmp) / "metrics.json"

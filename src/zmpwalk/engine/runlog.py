@@ -1,9 +1,17 @@
-"""A time-series log that is written as the run goes, so a crash loses nothing computed."""
+"""A time-series log that is written as the run goes, so a crash loses nothing computed.
+
+The file always ends with a complete row as far as the writer can help it: when a write fails
+(a full disk), the file is cut back to the end of the last row that was completely written
+before the error is raised; a reader (:func:`read_log`) also drops a trailing row cut by a
+killed process.
+"""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -30,16 +38,19 @@ class RunLog:
         self._fh = self.path.open("w", newline="")
         self._writer = csv.writer(self._fh)
         self._writer.writerow(self.columns)
+        self._good = 0  # file offset after the last completely written row
         self._pending = 0
         self.rows = 0
+        self.flush()
 
-    def append(self, row: Mapping[str, float | str]) -> None:
-        out: list[object] = [math.nan] * len(self.columns)
-        for key, value in row.items():
-            try:
-                out[self._index[key]] = value
-            except KeyError:
-                raise ValueError(f"RunLog: unknown column {key!r}") from None
+    def append(self, row) -> None:
+        """Write a row: a mapping ``column -> value`` (missing columns NaN) or a record
+        (a dataclass such as :class:`~zmpwalk.engine.record.TickRecord`) with a field per
+        column."""
+        if dataclasses.is_dataclass(row):
+            out = [getattr(row, c) for c in self.columns]
+        else:
+            out = self._from_mapping(row)
         self._writer.writerow(
             [f"{v:.9g}" if isinstance(v, float) else v for v in out]  # compact, lossless enough
         )
@@ -48,13 +59,44 @@ class RunLog:
         if self._pending >= self.flush_every:
             self.flush()
 
+    def _from_mapping(self, row: Mapping[str, float | str]) -> list[object]:
+        out: list[object] = [math.nan] * len(self.columns)
+        for key, value in row.items():
+            try:
+                out[self._index[key]] = value
+            except KeyError:
+                raise ValueError(f"RunLog: unknown column {key!r}") from None
+        return out
+
     def flush(self) -> None:
-        self._fh.flush()
+        try:
+            self._fh.flush()
+        except OSError:
+            self._cut_back()
+            raise
+        self._good = self._fh.tell()
         self._pending = 0
+
+    def _cut_back(self) -> None:
+        """After a failed write: the file back to its last complete row, the handle closed."""
+        try:
+            os.truncate(self.path, self._good)
+        except OSError:
+            pass
+        try:
+            self._fh.close()  # flushes again and may fail again: the cut above stands
+        except OSError:
+            pass
+        if not self._fh.closed:
+            self._fh.buffer.raw.close()
+        try:
+            os.truncate(self.path, self._good)
+        except OSError:
+            pass
 
     def close(self) -> None:
         if not self._fh.closed:
-            self._fh.flush()
+            self.flush()
             self._fh.close()
 
     def __enter__(self) -> RunLog:
@@ -65,11 +107,16 @@ class RunLog:
 
 
 def read_log(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a :class:`RunLog` CSV back into a dict of arrays (numeric columns as float)."""
+    """Read a :class:`RunLog` CSV back into a dict of arrays (numeric columns as float).
+
+    A last row cut short (a process killed while writing it) is left out."""
     with Path(path).open(newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader)
-        rows = list(reader)
+        text = fh.read()
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    reader = csv.reader(text.splitlines())
+    header = next(reader)
+    rows = [r for r in reader if len(r) == len(header)]
     out: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
         col = [r[j] for r in rows]
