@@ -26,7 +26,8 @@ import pandas as pd
 from zmpwalk.campaign.spec import SweepSpec
 from zmpwalk.campaign.store import read_results
 
-__all__ = ["summarize", "write_report", "plot_push_survival", "plot_distributions", "METRICS"]
+__all__ = ["summarize", "write_report", "plot_push_survival", "plot_distributions",
+           "survival_threshold", "METRICS"]
 
 METRICS = {"zmp_rmse_m_x": ("ZMP RMSE x [mm]", 1e3), "zmp_rmse_m_y": ("ZMP RMSE y [mm]", 1e3),
            "mean_speed_mps": ("mean speed [m/s]", 1.0)}  # fmt: skip
