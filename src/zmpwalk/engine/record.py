@@ -85,6 +85,16 @@ class TickRecord:
     zmp_ref_feet_y: float = NAN  # truth
     bias_true_x: float = NAN  # truth: the FSR ZMP bias the sensor model injected
     bias_true_y: float = NAN  # truth
+    # columns added later come after the original ones (scripts may read by position)
+    odom_x: float = NAN  # the engine's legged odometry: torso pose in the walk's frame
+    odom_y: float = NAN
+    odom_yaw: float = NAN
+    cmd_vx: float = NAN  # the command of the step in progress (applied, after clipping)
+    cmd_vy: float = NAN
+    cmd_wz: float = NAN
+    torso_x: float = NAN  # truth: the torso's planar pose (world)
+    torso_y: float = NAN  # truth
+    torso_yaw: float = NAN  # truth
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after
@@ -104,6 +114,8 @@ class TickRecord:
         self.zmp_outside, self.zmp_outside_m = outside, distance
         self.bias_true_x = float(truth.fsr_zmp_bias[0])
         self.bias_true_y = float(truth.fsr_zmp_bias[1])
+        self.torso_x, self.torso_y = float(truth.torso_pos[0]), float(truth.torso_pos[1])
+        self.torso_yaw = math.atan2(truth.torso_rot[1, 0], truth.torso_rot[0, 0])
         self._carry_reference_with_feet()
 
     def _carry_reference_with_feet(self) -> None:

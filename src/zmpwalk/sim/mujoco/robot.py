@@ -73,6 +73,11 @@ def _mujoco_warning(message: str) -> None:
 mujoco.set_mju_user_warning(_mujoco_warning)
 
 
+def has_display() -> bool:
+    """Whether a display exists for the interactive viewer (X11 or Wayland)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class MujocoNao(Robot):
     """Simulated NAO behind the :class:`Robot` interface (plus simulation-only ground truth).
 
@@ -386,14 +391,18 @@ class MujocoNao(Robot):
         r.update_scene(self.data, camera=self._camera)
         return r.render()
 
-    def open_viewer(self) -> bool:
-        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened."""
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            print("zmpwalk: no display, running headless", file=sys.stderr)
+    def open_viewer(self, key_callback=None) -> bool:
+        """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened.
+
+        ``key_callback(keycode)`` receives the viewer's key presses (GLFW key codes)."""
+        if not has_display():
+            print("zmpwalk: no display for the viewer, running headless", file=sys.stderr)
             return False
         import mujoco.viewer
 
-        self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        self._viewer = mujoco.viewer.launch_passive(
+            self.model, self.data, key_callback=key_callback
+        )
         self._viewer_start = time.perf_counter() - self.time
         return True
 
