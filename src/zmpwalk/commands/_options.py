@@ -7,7 +7,8 @@ import argparse
 from zmpwalk.config import Config, ConfigError, load_config
 
 __all__ = [
-    "add_push_option", "add_config_option", "add_output_options", "base_config", "parse_pushes",
+    "add_push_option", "add_config_option", "add_output_options",
+    "add_robot_option", "base_config", "parse_pushes",
     "EXIT_HELP",
 ]  # fmt: skip
 
@@ -15,8 +16,8 @@ EXIT_HELP = (
     "exit status: 0 done (also after a fall without --fail-on-fall); 1 fell (--fail-on-fall); "
     "2 bad input or usage; 3 simulation unstable (marked sim_unstable); 4 environment "
     "(output not writable, disk full, --out holds another run, renderer missing for --video); "
-    "5 internal error; 130 interrupted by SIGINT, 143 by SIGTERM (the result so far is "
-    "written, marked interrupted)."
+    "5 internal error; 6 robot connection lost (--robot lola); 130 interrupted by SIGINT, 143 "
+    "by SIGTERM (the result so far is written, marked interrupted)."
 )
 
 
@@ -51,6 +52,17 @@ def add_output_options(p: argparse.ArgumentParser, command: str, files: str) -> 
 def add_config_option(p: argparse.ArgumentParser) -> None:
     """``--config FILE.toml`` into ``args.config``."""
     p.add_argument("--config", metavar="FILE.toml", help="configuration file")
+
+
+def add_robot_option(p: argparse.ArgumentParser) -> None:
+    """``--robot sim|lola[:PATH]`` into ``args.robot`` (see ``engine.backends.parse_robot``)."""
+    p.add_argument(
+        "--robot",
+        default="sim",
+        metavar="sim|lola[:PATH]",
+        help="the simulated NAO (default) or a NAO v6 through LoLA's socket PATH "
+        "(default /tmp/robocup; zmpwalk lola-sim serves the simulator there); docs/real-nao.md",
+    )
 
 
 def base_config(path: str | None) -> Config:

@@ -127,21 +127,26 @@ class _Walk:
     target: tuple[float, float, float] | None = None
     viewer: bool = False
     start_frame: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    backend: object = None
 
 
 def _start(cfg: Config, pushes: tuple[Push, ...], run: _Walk):
-    """The simulated NAO standing in the start posture and the walk engine driving it (the
-    viewer opened first, so that its keys reach the command source; a target set)."""
+    """The backend's robot (default: the simulated NAO) standing in the start posture and the
+    walk engine driving it (the viewer opened first, so that its keys reach the command source;
+    a target set)."""
     from zmpwalk.engine.walk import WalkEngine, standing_posture
-    from zmpwalk.nao.posture import crouch_posture
 
+    backend = run.backend
+    q0 = standing_posture(cfg, backend.base_posture(cfg))
     with signals_deferred():  # a signal inside an extension's import turns into an ImportError
-        from zmpwalk.sim.mujoco.robot import MujocoNao
-
-    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0, disturbances=pushes)
+        backend.prepare()
+    robot = backend.open(cfg, q0, pushes)  # a real robot's stand-up can be interrupted
     try:
-        if run.viewer and robot.open_viewer(key_callback=getattr(run.commands, "key", None)):
+        if abs(robot.control_dt - cfg.model.ts) > 1e-12:
+            raise ValueError(f"the robot runs at {robot.control_dt} s, the designs at "
+                             f"model.ts = {cfg.model.ts} s")  # fmt: skip
+        if (run.viewer and hasattr(robot, "open_viewer")
+                and robot.open_viewer(key_callback=getattr(run.commands, "key", None))):
             print(KEY_HELP, file=run.stream)
         engine = WalkEngine(cfg, robot, q0)
         engine.open_ended = run.commands is not None
@@ -165,6 +170,7 @@ def run_walk(
     commands: CommandSource | None = None,
     target: tuple[float, float, float] | None = None,
     viewer: bool = False,
+    backend=None,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
@@ -185,6 +191,9 @@ def run_walk(
         target: walk to this torso pose (x, y, theta) of the start frame and stop there.
         viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
             walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
+        backend: the robot (:mod:`zmpwalk.engine.backends`; default the simulator). Every
+            design is retimed to its control period (:func:`zmpwalk.engine.period.retime`);
+            truth columns are filled only where it has them (``Robot.has_truth``).
 
     Returns:
         The metrics (as written to ``metrics.json``), ``outcome`` "completed" or "fell".
@@ -205,11 +214,16 @@ def run_walk(
         if not has_display():
             warn(stream, "no display for the viewer, running headless")
             viewer = False
+    from zmpwalk.engine.backends import SimBackend
+    from zmpwalk.engine.period import retime
+
+    backend = SimBackend() if backend is None else backend
+    cfg = retime(cfg, backend.period(cfg))
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:
         warn(stream, message)
     run = _Walk(cfg, out, pushes, stream, plots=plots, commands=commands, target=target,
-                viewer=viewer)  # fmt: skip
+                viewer=viewer, backend=backend)  # fmt: skip
     t_start = time.perf_counter()
     claimed = False
     try:
@@ -220,7 +234,8 @@ def run_walk(
         for message in run.engine.clip_messages:
             warn(stream, message)
         run.engine.messages.clear()
-        run.start_frame = _start_frame(run.robot.truth())
+        if run.robot.has_truth:
+            run.start_frame = _start_frame(run.robot.truth())
         run.heading = run.start_frame[2]
         run.video = OptionalVideo(out / FILES["video"], stream, enabled=video)
         _drive(run, progress)
@@ -259,13 +274,16 @@ def _drive(run: _Walk, progress: bool) -> None:
                 if run.commands is not None or engine.k >= max_ticks:
                     _steer(engine, run.commands, engine.k >= max_ticks, run.stream)
                 record = engine.tick()
-                truth = robot.truth()
-                record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
+                if robot.has_truth:
+                    truth = robot.truth()
+                    record.add_truth(truth, robot.torso_tilt(), *support.check(truth))
+                else:  # a real robot: its own tilt, the time the next frame is read
+                    record.t_truth, record.torso_tilt = record.t + cfg.model.ts, robot.torso_tilt()
                 with signals_deferred():  # the log and the metrics count the same ticks
                     log.append(record)
                     run.records.append(record)
                 run.video.capture(robot)
-                if robot.fallen and fall_stop:
+                if (robot.fallen and fall_stop) or robot.stop_reason:
                     break
                 bar.update(engine.k, f"t {record.t:5.2f} s  step {record.step}")
     finally:
@@ -311,6 +329,8 @@ def _finish(run: _Walk) -> dict:
     if run.engine is not None:
         result.update(_poses(run.engine, columns, run.start_frame))
     result.update(_context(run, plan))
+    if robot is not None:
+        result.update(_backend_context(run.backend, robot, columns))
     _mark(result, run)
     write_json_atomic(run.out / FILES["metrics"], result)
     if run.records and run.plots:
@@ -351,11 +371,34 @@ def _plots(run: _Walk, columns: dict, result: dict) -> None:
 
     cfg = run.cfg
     label = f"{cfg.engine.controller}, {cfg.sensors.profile} sensors"
+    if not run.robot.has_truth:
+        label = f"{cfg.engine.controller}, {run.backend.name} robot: no ground truth"
     foot_bias = None
     if cfg.sensors.profile == "realistic":
         foot_bias = {"left": cfg.sensors.zmp_bias_left, "right": cfg.sensors.zmp_bias_right}
     write_plots(run.out, columns, label=label, fall_time=result["fall_time_s"],
                 pushes=run.pushes, foot_bias=foot_bias)  # fmt: skip
+
+
+def _backend_context(backend, robot, columns: dict) -> dict:
+    """The robot that ran, what its backend counted, and the tracking every backend can see:
+    the estimated ZMP against the reference (``zmp_rmse_estimated_m``, no truth needed)."""
+    est = walk_metrics.zmp_tracking(
+        np.column_stack([columns["zmp_ref_x"], columns["zmp_ref_y"]]),
+        np.column_stack([columns["zmp_est_x"], columns["zmp_est_y"]]),
+    )
+    out = {
+        "robot": backend.name,
+        "has_truth": bool(robot.has_truth),
+        "stop_reason": robot.stop_reason,
+        "zmp_rmse_estimated_m": dict(zip("xy", est["rmse"] or (None, None), strict=True)),
+    }
+    if hasattr(robot, "report"):
+        out[backend.name] = robot.report()
+        out["missed_frames"] = out[backend.name].get("missed_frames")
+    if not robot.has_truth:
+        out["sensors"] = "real robot"
+    return out
 
 
 def _context(run: _Walk, plan) -> dict:
