@@ -22,11 +22,11 @@ from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
 from zmpwalk.sim.health import SimulationUnstable
 
-COMMANDS = ("walk", "stand", "identify", "lola-sim", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "figures", "bench", "config")
 
 EXIT_CODES = {
     0: "done (also after a fall, unless --fail-on-fall)",
-    1: "the robot fell (walk --fail-on-fall)",
+    1: "the robot fell (walk --fail-on-fall); some run of the campaign failed (sweep)",
     2: "bad input or usage (options, configuration); nothing was simulated",
     3: "the simulation became unstable (physics blow-up); the run is marked sim_unstable",
     4: "environment: output cannot be written (folder, disk full, closed stdout), "
