@@ -86,7 +86,7 @@ def run_case(name: str, seed: int, root: Path) -> dict:
     if kind == "schedule":
         schedule = random_schedule(seed, cfg.gait)
         kwargs["commands"] = ScheduleSource(schedule)
-    m = run_walk(cfg, out, progress=False, **kwargs)
+    m = run_walk(cfg, out, progress=False, overwrite=True, **kwargs)
     rec = {k: m.get(k) for k in (
         "fell", "fall_time_s", "steps_completed", "steps_planned", "mean_speed_mps",
         "final_pose_true", "final_pose_commanded", "final_pose_odometry", "pose_error_m",
@@ -234,7 +234,10 @@ def main(argv=None) -> int:
         return 0
     root = Path("runs/commands")
     names = [n for n in CASES if not args.only or any(o in n for o in args.only)]
-    results, runs = [], {}
+    runs: dict = {}
+    if args.only and Path(args.json).is_file():  # keep the other cases' runs
+        runs = {n: r for n, r in json.loads(Path(args.json).read_text())["runs"].items()
+                if n not in names}  # fmt: skip
     for name in names:
         runs[name] = []
         for seed in args.seeds:
@@ -243,7 +246,8 @@ def main(argv=None) -> int:
             print(f"{name}, seed {seed}: fell {rec['fell']}, pose error "
                   f"{rec['pose_error_m']:.4f} m, odometry {rec['odometry_error_m']:.4f} m",
                   file=sys.stderr)  # fmt: skip
-        results.append(summarize(name, runs[name]))
+    runs = {n: runs[n] for n in CASES if n in runs}
+    results = [summarize(n, r) for n, r in runs.items()]
     Path(args.json).write_text(json.dumps({"summary": results, "runs": runs}, indent=2) + "\n")
     print(table(results))
     return 0
