@@ -22,7 +22,7 @@ from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
 from zmpwalk.sim.health import SimulationUnstable
 
-COMMANDS = ("walk", "stand", "identify", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "identify", "lola-sim", "figures", "bench", "config")
 
 EXIT_CODES = {
     0: "done (also after a fall, unless --fail-on-fall)",
@@ -32,6 +32,8 @@ EXIT_CODES = {
     4: "environment: output cannot be written (folder, disk full, closed stdout), "
     "renderer missing for --video, or --out holds another run (see --overwrite)",
     5: "internal error (a bug in zmpwalk: the traceback is printed, please report it)",
+    6: "the robot's connection failed or was lost (--robot lola: LoLA's socket); the log and "
+    "metrics so far are written",
     130: "interrupted by SIGINT (Ctrl-C); 143: by SIGTERM (the result so far is written)",
     141: "the output pipe was closed (e.g. | head); the run itself finished",
 }
@@ -48,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"zmpwalk {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        module = importlib.import_module(f"zmpwalk.commands.{name}")
+        module = importlib.import_module(f"zmpwalk.commands.{name.replace('-', '_')}")
         module.register(sub)
     return parser
 
@@ -96,6 +98,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except SimulationUnstable as exc:
         _say(f"{name}: error: {exc} (the run is marked sim_unstable, not a walk)")
         return 3
+    except ConnectionError as exc:  # the robot's connection (LoLA's socket) failed or was lost
+        _say(f"{name}: error: {exc}")
+        return 6
     except OSError as exc:  # the machine: output not writable, disk full, no renderer
         _silence_stdout()
         _say(f"{name}: error: {_os_error(exc)}")

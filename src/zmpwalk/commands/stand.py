@@ -19,6 +19,7 @@ from zmpwalk.commands._options import (
     add_config_option,
     add_output_options,
     add_push_option,
+    add_robot_option,
     base_config,
     parse_pushes,
 )
@@ -54,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_config_option(p)
     p.add_argument("--video", action="store_true", help="also write DIR/stand.mp4")
     p.add_argument("--viewer", action="store_true", help="show mujoco.viewer if a display exists")
+    add_robot_option(p)
     p.set_defaults(func=run)
 
 
@@ -88,6 +90,13 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and not args.out.strip():
         raise ValueError("--out must name a folder, got ''")
     out = args.out if args.out is not None else str(new_run_dir("stand"))
+    if args.robot != "sim":
+        from zmpwalk.engine.stand_lola import run_lola_stand
+
+        if pushes or args.video or args.viewer:
+            raise ValueError("--push, --video and --viewer need the simulator (--robot sim)")
+        run_lola_stand(cfg, args.robot, out, args.duration)
+        return 0
     metrics = run_stand(
         cfg, out, args.duration, pushes, video=args.video, viewer=args.viewer,
         progress=not args.no_progress, stream=sys.stderr, overwrite=args.overwrite,

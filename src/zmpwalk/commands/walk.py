@@ -25,6 +25,7 @@ from zmpwalk.commands._options import (
     add_config_option,
     add_output_options,
     add_push_option,
+    add_robot_option,
     base_config,
     parse_pushes,
 )
@@ -82,6 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--fail-on-fall", action="store_true", help="exit with status 1 if the robot falls"
     )
+    add_robot_option(p)
     p.add_argument(
         "--commands",
         metavar="FILE",
@@ -183,6 +185,15 @@ def format_summary(m: dict) -> str:
         f"  real time     x{_num(m['realtime_factor'], '.1f')} "
         f"({m['duration_s']:.2f} s simulated in {m['wall_time_s']:.2f} s)",
     ]
+    if m.get("robot") == "lola":
+        lola = m["lola"]
+        lines.append(f"  LoLA          {lola['frames']} frames, {lola['missed_frames']} missed "
+                     f"(resent), {lola['stale_frames']} stale, {lola['frame_gaps']} gaps > "
+                     "13.2 ms; "
+                     f"stopped by: {m['stop_reason']}")
+        est = m["zmp_rmse_estimated_m"]
+        lines.append(f"  estimated ZMP RMSE x {_num(est['x'], '.1f', 1e3)} mm, y "
+                     f"{_num(est['y'], '.1f', 1e3)} mm from the reference (no ground truth)")
     if m.get("final_pose_true") is not None:
         tp, cp, op = m["final_pose_true"], m["final_pose_commanded"], m["final_pose_odometry"]
         lines.append(
@@ -216,11 +227,16 @@ def steering(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
+    from zmpwalk.engine.backends import parse_robot
     source, target = steering(args)
     from zmpwalk.engine.checks import check_design
+    from zmpwalk.engine.period import retime
     from zmpwalk.engine.run import new_run_dir, run_walk
 
-    check_design(cfg)  # a configuration that admits no design: exit 2 naming the key
+    backend = parse_robot(args.robot)
+    if args.video and backend.name != "sim":
+        raise ValueError("--video needs the simulator (--robot sim)")
+    check_design(retime(cfg, backend.period(cfg)))  # no design possible: exit 2 naming the key
 
     out = Path(args.out) if args.out is not None else new_run_dir("walk")
     if not str(args.out if args.out is not None else out).strip():
@@ -228,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = run_walk(
         cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
         stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots,
-        commands=source, target=target, viewer=args.viewer,
+        commands=source, target=target, viewer=args.viewer, backend=backend,
     )  # fmt: skip
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:

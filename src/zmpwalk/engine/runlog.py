@@ -51,7 +51,7 @@ class RunLog:
             out = [getattr(row, c) for c in self.columns]
         else:
             out = self._from_mapping(row)
-        try:  # the text buffer may write to the disk here too, not only in flush()
+        try:  # the text buffer may write (and fail) here, not only in flush()
             self._writer.writerow(
                 [f"{v:.9g}" if isinstance(v, float) else v for v in out]  # compact, lossless
             )
