@@ -19,7 +19,7 @@ CONTRACT_HEADER = (
     "force_left_z,force_right_z,zmp_outside,zmp_outside_m,zmp_ref_feet_x,zmp_ref_feet_y,"
     "bias_true_x,bias_true_y"
     # issue 13 (appended, so that the columns before keep their places)
-    ",torso_x,torso_y,torso_yaw,odom_x,odom_y,odom_yaw,cmd_vx,cmd_vy,cmd_wz"
+    ",odom_x,odom_y,odom_yaw,cmd_vx,cmd_vy,cmd_wz,torso_x,torso_y,torso_yaw"
 )
 
 
