@@ -95,12 +95,6 @@ class TickRecord:
     torso_x: float = NAN  # truth: the torso's planar pose (world)
     torso_y: float = NAN  # truth
     torso_yaw: float = NAN  # truth
-    odom_x: float = NAN  # the engine's legged odometry: torso pose in the walk's frame
-    odom_y: float = NAN
-    odom_yaw: float = NAN
-    cmd_vx: float = NAN  # the command of the step in progress (applied, after clipping)
-    cmd_vy: float = NAN
-    cmd_wz: float = NAN
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after
