@@ -78,3 +78,33 @@ class BalanceConfig:
     step_freeze: float = param(
         0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
     )
+
+
+@section
+class RepetitiveConfig:
+    """Repetitive correction of the commanded CoM (``[repetitive]``, eqs. R1-R4,
+    :mod:`zmpwalk.balance.repetitive`): the ZMP error that repeats from step to step, learned
+    from the FSRs after every step and cancelled through the plant model of ``[plant]``."""
+
+    enabled: bool = param(False, doc="learn and apply the correction (off: the plan's CoM as is)")
+    gain: tuple[float, float] = param(
+        (0.3, 0.3), gt=0.0, le=1.0,
+        doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",
+    )  # fmt: skip
+    max_hz: float = param(
+        12.0, gt=0.0, le=50.0,
+        doc="highest harmonic learned [Hz] (the plant model is trusted up to about here)",
+    )  # fmt: skip
+    limit_m: float = param(
+        0.02, gt=0.0, le=0.05, doc="largest commanded-CoM offset per axis [m] (anti-windup)"
+    )
+    gate_m: float = param(
+        0.09, gt=0.0, le=0.3,
+        doc="a step whose ZMP error exceeds this anywhere [m] is not learned from (a push)",
+    )  # fmt: skip
+    fade_s: float = param(
+        0.1, gt=0.0, le=2.0, doc="time constant of the offset's fade-out after the last step [s]"
+    )
+    blend_ticks: int = param(
+        10, ge=1, le=1000, doc="ticks over which a newly learned profile replaces the old one"
+    )

@@ -95,6 +95,8 @@ class TickRecord:
     torso_x: float = NAN  # truth: the torso's planar pose (world)
     torso_y: float = NAN  # truth
     torso_yaw: float = NAN  # truth
+    com_offset_x: float = NAN  # the repetitive correction added to the commanded CoM (world)
+    com_offset_y: float = NAN
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after

@@ -34,6 +34,7 @@ import time
 import numpy as np
 
 from zmpwalk.balance import BalanceLayer
+from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, step_phase
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
@@ -171,6 +172,12 @@ class WalkEngine:
                 (0.5 * cfg.gait.sole_length, 0.5 * cfg.gait.sole_width),
             )  # fmt: skip
             self._kappa_plan = self._kappa * cfg.balance.plan_feedback
+        self.repetitive = None
+        if cfg.repetitive.enabled:
+            self.repetitive = RepetitiveCorrection(
+                cfg.repetitive, cfg.plant, cfg.model.com_height, cfg.model.gravity, cfg.model.ts
+            )
+        self._fsr_delay = cfg.estimation.fsr_delay_samples
 
     @property
     def plan(self):
@@ -235,6 +242,24 @@ class WalkEngine:
         if key != self._last_shift:  # unchanged: the plan already has it
             self._last_shift = key
             self.planner.correct_step(k, shift, kp=1.0)
+
+    def _learn_repetitive(self, k: int, zref: np.ndarray, frame) -> None:
+        """Feed the repetitive correction: this tick's reference, and the FSR ZMP of this tick
+        (bias estimate removed), relative to the measured support foot, as the ZMP of the sample
+        ``fsr_delay_samples`` earlier it shows; samples where the balance layer's ankles were
+        saturated (a push) are not learned."""
+        rep = self.repetitive
+        rep.record(k, zref, step_phase(self.plan, k))
+        j = k - self._fsr_delay
+        ph = rep.phase_of(j)
+        if ph is None:
+            return
+        foot_rot = frame.foot_rot_left if ph.side == "left" else frame.foot_rot_right
+        foot_pos = frame.foot_pos_left if ph.side == "left" else frame.foot_pos_right
+        zmp = frame.zmp[:2] - np.asarray(self.estimator.bias)  # the level frame has world axes
+        local = measured_local(zmp, foot_pos, yaw_of(foot_rot), ph.sign)
+        valid = self.balance is None or not self.balance.saturated
+        rep.observe(j, local, valid)
 
     def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
@@ -365,6 +390,8 @@ class WalkEngine:
             )
         self.u = u
         self.estimator.update(u, com_enc, zmp_meas)
+        if self.repetitive is not None:
+            self._learn_repetitive(k, zref, frame)
         x_from = x_ctrl if self._command_from_controlled else self.x_cmd
         self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
         # deviation the balance layer acts on: the estimate for the commanded (next) state
@@ -379,6 +406,10 @@ class WalkEngine:
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
         yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
+        offset = np.zeros((2, 3))
+        if self.repetitive is not None:
+            offset = self.repetitive.offset(step_phase(self.plan, k_next))
+            com_target[:2] += offset[:, 0]
         swing, measured_torso = None, None
         if (
             self.cfg.engine.swing_in_measured_torso
@@ -422,4 +453,5 @@ class WalkEngine:
             plan_right_x=fs.right.x, plan_right_y=fs.right.y,
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
+            com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
         )  # fmt: skip
