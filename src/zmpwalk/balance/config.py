@@ -88,7 +88,7 @@ class RepetitiveConfig:
 
     enabled: bool = param(False, doc="learn and apply the correction (off: the plan's CoM as is)")
     gain: tuple[float, float] = param(
-        (0.3, 0.3), gt=0.0, le=1.0,
+        (0.5, 0.3), gt=0.0, le=1.0,
         doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",
     )  # fmt: skip
     max_hz: float = param(
