@@ -25,7 +25,7 @@ from zmpwalk.gait import (
 )
 from zmpwalk.settings import ConfigError
 
-CFG = GaitConfig()
+CFG = GaitConfig(start_ramp_steps=0)  # the stepping rule itself; the start ramp: test_start_ramp_*
 TOL = 1e-9
 
 
@@ -246,3 +246,15 @@ def test_sideways_walk_moves_at_the_commanded_speed():
     mid_y = (left.y + right.y) / 2
     assert mid_y == pytest.approx(-0.05 * (n - 1) * CFG.step_period_s)
     assert left.theta == 0.0 and right.theta == 0.0
+
+
+def test_start_ramp_grows_the_first_steps_to_the_command():
+    """With ``start_ramp_steps = 3`` steps 0, 1, 2 advance 1/4, 2/4, 3/4 of vx T, then vx T."""
+    cfg = GaitConfig(start_ramp_steps=3)
+    plan = plan_walk((0.2, 0.0, 0.0), 8, cfg)
+    ramped = [relative_pose(s.support, s.target)[0] for s in plan.steps[:-1]]
+    full = plan_walk((0.2, 0.0, 0.0), 8, CFG)
+    plain = [relative_pose(s.support, s.target)[0] for s in full.steps[:-1]]
+    commands = [s.command[0] for s in plan.steps[:-1]]
+    assert commands == pytest.approx([0.05, 0.1, 0.15, 0.2, 0.2, 0.2, 0.2])
+    assert sum(ramped) == pytest.approx(sum(plain) - 1.5 * 0.2 * cfg.step_period_s)

@@ -20,7 +20,7 @@ from zmpwalk.gait import (
 )
 from zmpwalk.gait.plan import WalkPlan, build_steps
 
-CFG = GaitConfig()
+CFG = GaitConfig(start_ramp_steps=0)  # the stepping rule itself; the start ramp: test_start_ramp_*
 
 
 def zmp_inside_feet(plan, zmp: np.ndarray, tol: float = 1e-9) -> np.ndarray:

@@ -55,6 +55,11 @@ class GaitConfig:
         choices=("linear", "smooth"),
         doc="ZMP reference in double support: linear or smoothstep (zero rate at both ends)",
     )
+    start_ramp_steps: int = param(
+        3, ge=0, le=10,
+        doc="the first steps of a walk from standing ramp up to the command: step j of the "
+        "first n follows (j + 1) / (n + 1) of it (0 = full command at once)",
+    )  # fmt: skip
     # --- NAO geometry and stepping limits (sole centres) --------------------------------------
     feet_separation: float = param(
         0.112, gt=0.0, le=0.5, doc="lateral distance of the sole centres when standing [m]"

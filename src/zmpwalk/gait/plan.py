@@ -423,6 +423,13 @@ def _check_n_steps(n_steps: int) -> int:
     return int(n_steps)
 
 
+def start_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
+    """The per-step commands of a walk from standing with its first ``n`` steps ramped up:
+    step ``j < n`` follows ``(j + 1) / (n + 1)`` of its command (smaller first steps: the
+    robot's start-up transient is smaller; docs/walking.md, "Repetitive correction")."""
+    return [tuple(v * min(1.0, (j + 1) / (n + 1)) for v in c) for j, c in enumerate(commands)]
+
+
 def _first_swing_side(command: Sequence[float]) -> str:
     vx, vy, wz = command
     if vy != 0.0:
@@ -508,7 +515,9 @@ class FootstepPlanner:
             raise ValueError(f"command must be (vx, vy, wz), got {command!r}")
         clip = clip_command(*command, self.cfg)
         self._clips = [clip]
-        self._commands = [clip.applied] * (self.n_steps - 1) + [(0.0, 0.0, 0.0)]
+        self._commands = start_ramp(
+            [clip.applied] * (self.n_steps - 1), self.cfg.start_ramp_steps
+        ) + [(0.0, 0.0, 0.0)]
         self._corrections: dict[int, tuple[float, float, float]] = {}
         self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {})
         self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)

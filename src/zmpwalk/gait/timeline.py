@@ -78,8 +78,6 @@ class PhaseTiming:
         return last + self.final_shift + self.final_stand
 
 
-
-
 @dataclasses.dataclass(frozen=True)
 class SampleLayout:
     """Sample-to-segment map of a plan (depends only on the timing and the step count)."""
