@@ -16,16 +16,31 @@ from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.identify.experiment import Recording, axis_schedule
 from zmpwalk.identify.fit import fit_frequency_domain, fit_time_domain, step_reading
 from zmpwalk.identify.model import SecondOrderDelay
+from zmpwalk.model.config import PlantConfig
 
 DT = 0.01
 PLANT = SecondOrderDelay(mode_hz=1.7, damping=0.25, dc_gain=1.2, delay_s=0.037)
+# with a fast share beside the mode (eq. P1), as identified on the forward axis
+PLANT_FAST = SecondOrderDelay(mode_hz=1.7, damping=0.22, dc_gain=1.2, delay_s=0.012,
+                              fast_share=0.18, fast_lag_s=0.03)  # fmt: skip
+
+
+def _transfer(mode_hz, damping, gain, share=0.0, fast_lag=0.0) -> signal.TransferFunction:
+    """``K [a / (T s + 1) + (1 - a) w^2 / (s^2 + 2 z w s + w^2)]`` as one scipy polynomial."""
+    w = 2 * math.pi * mode_hz
+    mode_den = [1, 2 * damping * w, w**2]
+    num = np.polyadd(np.polymul([(1 - share) * gain * w**2], [fast_lag, 1]),
+                     np.polymul([share * gain], mode_den))  # fmt: skip
+    if share == 0.0:
+        return signal.TransferFunction([gain * w**2], mode_den)
+    return signal.TransferFunction(num, np.polymul(mode_den, [fast_lag, 1]))
 
 
 def _lsim(plant: SecondOrderDelay, u: np.ndarray, dt: float, fine: int = 100) -> np.ndarray:
     """Independent reference: scipy's continuous lsim on a grid ``fine`` times finer, the held
     input shifted by the delay on that grid, sampled back at the ticks."""
-    w = 2 * math.pi * plant.mode_hz
-    sys = signal.TransferFunction([plant.dc_gain * w**2], [1, 2 * plant.damping * w, w**2])
+    sys = _transfer(plant.mode_hz, plant.damping, plant.dc_gain, plant.fast_share,
+                    plant.fast_lag_s)  # fmt: skip
     h = dt / fine
     uf = np.repeat(u, fine)
     shift = int(round(plant.delay_s / h))
@@ -41,25 +56,44 @@ def _recording(u: np.ndarray, y: np.ndarray, segments) -> Recording:
                      tilt=np.zeros(n), segments=tuple(segments))  # fmt: skip
 
 
-def test_sampled_model_matches_a_fine_continuous_simulation():
+@pytest.mark.parametrize("plant", [PLANT, PLANT_FAST], ids=["mode", "fast share"])
+def test_sampled_model_matches_a_fine_continuous_simulation(plant):
     u = np.zeros(300)
     u[20:] = 0.005
     u[120:] = -0.003
     u[200:230] = np.linspace(0, 0.002, 30)
-    np.testing.assert_allclose(PLANT.simulate(u, DT), _lsim(PLANT, u, DT), atol=2e-7)
+    np.testing.assert_allclose(plant.simulate(u, DT), _lsim(plant, u, DT), atol=2e-7)
 
 
-def test_frequency_response_is_the_transform_of_the_impulse_response():
+@pytest.mark.parametrize("plant", [PLANT, PLANT_FAST], ids=["mode", "fast share"])
+def test_frequency_response_is_the_transform_of_the_impulse_response(plant):
     impulse = np.zeros(4000)
     impulse[0] = 1.0
-    g = PLANT.simulate(impulse, DT)
+    g = plant.simulate(impulse, DT)
     f = np.array([0.2, 1.0, 1.7, 3.0])
     dtft = np.array([np.sum(g * np.exp(-2j * np.pi * fk * DT * np.arange(len(g)))) for fk in f])
-    np.testing.assert_allclose(PLANT.frequency_response(f, DT), dtft, rtol=1e-6)
+    np.testing.assert_allclose(plant.frequency_response(f, DT), dtft, rtol=1e-6)
     # the held, sampled model trails the continuous one by half a tick at low frequency
-    low = np.angle(PLANT.frequency_response(np.array([0.05]), DT) /
-                   PLANT.continuous_response(np.array([0.05])))  # fmt: skip
+    low = np.angle(plant.frequency_response(np.array([0.05]), DT) /
+                   plant.continuous_response(np.array([0.05])))  # fmt: skip
     assert low[0] == pytest.approx(-2 * np.pi * 0.05 * DT / 2, rel=0.05)
+
+
+def _area_lag(sys: signal.TransferFunction, delay: float, horizon: float = 8.0) -> float:
+    """Mean lag [s] from the area between a unit step response and its final value."""
+    t = np.linspace(0.0, horizon, 80001)
+    _, r = signal.step(sys, T=t)
+    return delay + float(np.trapezoid(1.0 - r / r[-1], t))
+
+
+@pytest.mark.parametrize("plant", [PLANT, PLANT_FAST], ids=["mode", "fast share"])
+def test_mean_lag_formula_is_the_area_of_the_step_response(plant):
+    sys = _transfer(plant.mode_hz, plant.damping, plant.dc_gain, plant.fast_share,
+                    plant.fast_lag_s)  # fmt: skip
+    assert plant.lag_s == pytest.approx(_area_lag(sys, plant.delay_s), rel=1e-3)
+    cfg = PlantConfig(**plant.as_dict(), mode_hz_y=None, damping_y=None, dc_gain_y=None,
+                      delay_s_y=None, fast_share_y=None, fast_lag_s_y=None)  # fmt: skip
+    assert cfg.lag_s("x") == pytest.approx(plant.lag_s) and cfg.lag_s("y") == cfg.lag_s("x")
 
 
 def _synthetic(plant: SecondOrderDelay, noise: float, seed: int = 0) -> Recording:
@@ -69,16 +103,19 @@ def _synthetic(plant: SecondOrderDelay, noise: float, seed: int = 0) -> Recordin
     return _recording(sched.u, y, sched.segments)
 
 
-def test_fits_recover_a_known_plant_from_noisy_data():
-    rec = _synthetic(PLANT, noise=1e-4)
+@pytest.mark.parametrize("plant, model, tol", [(PLANT, "plain", 0.03), (PLANT_FAST, "fast", 0.05)],
+                         ids=["mode", "fast share"])  # fmt: skip
+def test_fits_recover_a_known_plant_from_noisy_data(plant, model, tol):
+    rec = _synthetic(plant, noise=1e-4)
     step = step_reading(rec)
-    fit = fit_time_domain(rec, step, max_delay_s=0.2)
-    for key, value in PLANT.as_dict().items():
-        assert fit.plant.as_dict()[key] == pytest.approx(value, rel=0.03), key
+    fit = fit_time_domain(rec, step, max_delay_s=0.2, model=model)
+    for key, value in plant.as_dict().items():
+        assert fit.plant.as_dict()[key] == pytest.approx(value, rel=tol, abs=1e-9), key
     freq = fit_frequency_domain(rec, fit.plant, max_delay_s=0.2)
-    for key, value in PLANT.as_dict().items():
-        assert freq.plant.as_dict()[key] == pytest.approx(value, rel=0.08), key
+    for key, value in plant.as_dict().items():
+        assert freq.plant.as_dict()[key] == pytest.approx(value, rel=0.08, abs=1e-9), key
     assert fit.fit_percent > 90
+    assert fit.plant.lag_s == pytest.approx(plant.lag_s, rel=0.02)
 
 
 def test_step_reading_of_an_exact_response_matches_the_formulas():
@@ -168,27 +205,34 @@ def identified(tmp_path_factory) -> Path:
 
 @pytest.mark.slow
 def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
+    """On both axes the model in plant.toml has the mode frequency and the mean lag of the
+    logged step response within 10 % (issue 12), each computed independently: the reading from
+    identify.csv, the model's lag and peak from scipy's step response of its keys."""
     doc = json.loads((identified / "identify.json").read_text())
     plant = load_config(identified / "plant.toml").plant
     with (identified / "identify.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     for axis in ("x", "y"):
         mode, damping, gain, delay = plant.axis(axis)
+        share, fast_lag = plant.fast(axis)
+        sys = _transfer(mode, damping, gain, share, fast_lag)
         direct = _independent_step_reading(rows, axis)
         assert mode == pytest.approx(direct["mode_hz"], rel=0.10), axis
-        wd = 2 * math.pi * mode * math.sqrt(1 - damping**2)
-        assert delay + math.pi / wd == pytest.approx(direct["peak_time_s"], rel=0.10), axis
+        assert _area_lag(sys, delay) == pytest.approx(direct["lag_s"], rel=0.10), axis
+        t = np.linspace(0.0, 1.0, 10001)
+        _, r = signal.step(sys, T=t)
+        assert delay + t[np.argmax(r)] == pytest.approx(direct["peak_time_s"], rel=0.10), axis
         assert delay == pytest.approx(direct["delay_s"], abs=0.005), axis  # half a tick
         assert gain == pytest.approx(direct["dc_gain"], rel=0.05), axis
-        assert doc["axes"][axis]["time_domain_fit"]["fit_percent"] > 85
-    # the mean lag (centroid of the impulse response) against the step response's area: the
-    # lateral axis is a second-order mode; the forward one rises faster at first than any
-    # second-order mode with a delay >= 0 (docs/walking.md), so only y is held to 10 %
-    mode, damping, _, delay = plant.axis("y")
-    lag_y = delay + 2 * damping / (2 * math.pi * mode)
-    assert lag_y == pytest.approx(_independent_step_reading(rows, "y")["lag_s"], rel=0.10)
-    x = doc["axes"]["x"]
-    assert x["time_domain_fit_with_lead"]["fit_percent"] >= x["time_domain_fit"]["fit_percent"]
+        fits = doc["axes"][axis]
+        assert fits["time_domain_fit"]["fit_percent"] > 85
+        for other in ("time_domain_fit_plain", "time_domain_fit_with_lead"):
+            assert fits["time_domain_fit"]["fit_percent"] >= fits[other]["fit_percent"], other
+    # the [plant] defaults are this identified model (seed 0 of the default robot)
+    default = PlantConfig()
+    for axis in ("x", "y"):
+        assert default.lag_s(axis) == pytest.approx(plant.lag_s(axis), rel=0.05), axis
+        assert default.axis(axis)[0] == pytest.approx(plant.axis(axis)[0], rel=0.05), axis
     for name in ("identify.png", "identify.csv"):
         assert (identified / name).stat().st_size > 10_000
 
@@ -205,14 +249,22 @@ def test_identified_plant_toml_walks(identified, tmp_path):
     assert metrics["config"]["plant"]["mode_hz"] == plant.mode_hz
 
 
-def test_plant_lateral_keys_are_optional_and_fall_back_to_the_scalar_ones(tmp_path):
+def test_plant_lateral_keys_default_to_the_identified_lateral_model(tmp_path):
     path = tmp_path / "plant.toml"
     path.write_text("[plant]\nmode_hz = 1.75\ndamping = 0.27\nmode_hz_y = 3.6\n")
     plant = load_config(path).plant
-    assert plant.axis("x") == (1.75, 0.27, plant.dc_gain, plant.delay_s)
-    assert plant.axis("y") == (3.6, 0.27, plant.dc_gain, plant.delay_s)
+    default = PlantConfig()
+    assert plant.axis("x") == (1.75, 0.27, default.dc_gain, default.delay_s)
+    # an absent _y key is the default robot's lateral value, not the scalar key
+    assert plant.axis("y") == (3.6, default.damping_y, default.dc_gain_y, default.delay_s_y)
+    assert plant.fast("y") == (default.fast_share_y, default.fast_lag_s_y)
+    # None (in code only; TOML has no null) falls back to the scalar key
+    same = PlantConfig(mode_hz=1.75, mode_hz_y=None, fast_share_y=None)
+    assert same.axis("y")[0] == 1.75 and same.fast("y")[0] == same.fast_share
     with pytest.raises(ConfigError, match=r"plant.damping_y = 4.0 is out of range"):
         config_from_mapping({"plant": {"damping_y": 4.0}})
+    with pytest.raises(ConfigError, match=r"plant.fast_share = 1.5 is out of range"):
+        config_from_mapping({"plant": {"fast_share": 1.5}})
     with pytest.raises(ValueError, match="axis must be"):
         plant.axis("z")
 

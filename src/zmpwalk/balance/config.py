@@ -2,7 +2,8 @@
 
 The layer sits between the predictive controller's planned CoM and the joint targets. Its
 defaults were chosen on the simulated NAO (docs/walking.md, "Balance layer"); the plant it is
-designed on is the ``[plant]`` section (``delay_s`` sets the capture-point gain).
+designed on is the ``[plant]`` section (its mean lag per axis, ``PlantConfig.lag_s``, sets the
+capture-point gain).
 """
 
 from __future__ import annotations

@@ -11,8 +11,9 @@ Divergent component (capture point). With the linear inverted pendulum of the ca
 obeys ``xi_dot = omega (xi - p)``: a first-order unstable system driven by the ZMP. The error
 ``e = xi_real - xi_plan`` therefore obeys ``e_dot = omega (e - dp)`` for a ZMP deviation ``dp``
 from the plan. The real ZMP follows a commanded one through a lag (servo compliance and
-filtering, ``[plant] delay_s``; Kajita et al. 2010 model it as first order), ``T dp_dot =
-dp_cmd - dp``. With the feedback ``dp_cmd = k e`` the error dynamics are
+filtering; Kajita et al. 2010 model it as first order), ``T dp_dot = dp_cmd - dp``, with ``T``
+the identified plant's mean lag per axis (``[plant]``, ``PlantConfig.lag_s``, eq. P2: the first
+order lag with the same low-frequency phase). With the feedback ``dp_cmd = k e`` the error dynamics are
 
     [e_dot ]   [ omega   -omega ] [e ]
     [dp_dot] = [ k/T     -1/T   ] [dp]                                          (B2)

@@ -5,7 +5,8 @@ controller's plan, integrated by the engine) and the estimated deviation ``d = x
 (delay filter + bias observer, scaled by ``engine.feedback_gain``):
 
 1. the ZMP to realise: the plan's cart-table ZMP plus the capture-point feedback,
-   ``p = p_cmd + k (xi(d)) + k_i sum(xi(d)) Ts`` (eqs. 3, B1-B3; ``k`` from ``[plant] delay_s``);
+   ``p = p_cmd + k (xi(d)) + k_i sum(xi(d)) Ts`` (eqs. 3, B1-B3; ``k`` per axis from the
+   ``[plant]`` model's mean lag, eq. P2);
 2. kept inside the support: clipped to the support sole (single support) or shared between the
    feet (double support), ``cop_margin`` inside the edges;
 3. realised by the joints: the IK posture minus the servo deflection the ground force at that CoP
@@ -39,21 +40,23 @@ class BalanceLayer:
 
     Args:
         cfg: the ``[balance]`` section.
-        delay_s: the plant's ZMP lag ``T`` [s] (``[plant] delay_s``), the design model of (B2).
+        lag_s: the plant's ZMP lag ``T`` [s] of (B2), one for both axes or ``(x, y)``: the
+            ``[plant]`` model's mean lag per axis (``PlantConfig.lag_s``, eq. P2).
         com_height, gravity, ts: the cart-table's ``h``, ``g`` and sampling period.
         mass: the robot's total mass [kg] (the load the legs carry).
         sole_half: half length and half width of the sole [m].
     """
 
     def __init__(
-        self, cfg: BalanceConfig, delay_s: float, com_height: float, gravity: float, ts: float,
+        self, cfg: BalanceConfig, lag_s, com_height: float, gravity: float, ts: float,
         mass: float, sole_half: tuple[float, float],
     ):  # fmt: skip
         if not (mass > 0 and math.isfinite(mass)):
             raise ValueError(f"mass must be > 0 kg, got {mass!r}")
         self.cfg = cfg
         self.omega = math.sqrt(gravity / com_height)
-        self.gain = design.dcm_gain(self.omega, delay_s, cfg.dcm_damping)
+        lags = np.broadcast_to(np.asarray(lag_s, dtype=float), (2,))
+        self.gain = np.array([design.dcm_gain(self.omega, t, cfg.dcm_damping) for t in lags])
         self._axis = np.asarray(cfg.axis_scale, dtype=float)
         self._zmp_gain = np.asarray(cfg.zmp_gain, dtype=float)
         self._deadzone = np.asarray(cfg.deadzone, dtype=float)

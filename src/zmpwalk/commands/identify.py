@@ -33,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "identify",
         help="identify the robot's commanded-to-real CoM dynamics (writes a [plant] TOML)",
         description="Stand the robot, step and chirp its CoM target by a few millimetres "
-        "through the whole-body IK, fit a second-order mode plus delay to the measured CoM "
+        "through the whole-body IK, fit a second-order mode with a fast share plus delay to the "
+        "measured CoM "
         "(encoders + IMU) and write DIR/plant.toml (load it with --config), identify.json, "
         "identify.csv and identify.png. Experiment sizes and safety limits: [identify].",
     )
@@ -69,13 +70,20 @@ def _format(doc: dict) -> str:
         t, s = a["time_domain_fit"], a["step_response_reading"]
         lines.append(
             f"  {axis}: mode {t['mode_hz']:.3f} Hz, damping {t['damping']:.3f}, gain "
-            f"{t['dc_gain']:.3f}, delay {t['delay_s'] * 1e3:.1f} ms, lag {t['lag_s'] * 1e3:.1f} ms"
-            f" (time fit {t['fit_percent']:.1f} %)"
+            f"{t['dc_gain']:.3f}, delay {t['delay_s'] * 1e3:.1f} ms, fast share "
+            f"{t.get('fast_share', 0.0):.3f} x {t.get('fast_lag_s', 0.0) * 1e3:.1f} ms, lag "
+            f"{t['lag_s'] * 1e3:.1f} ms (time fit {t['fit_percent']:.1f} %)"
         )
         lines.append(
             f"     step reading: mode {s['mode_hz']:.3f} Hz, damping {s['damping']:.3f}, gain "
             f"{s['dc_gain']:.3f}, delay {s['delay_s'] * 1e3:.1f} ms, lag {s['lag_s'] * 1e3:.1f} ms,"
             f" peak at {s['peak_time_s']:.3f} s"
+        )
+        e = a["time_domain_fit_plain"]
+        lines.append(
+            f"     the mode alone (not in [plant]): mode {e['mode_hz']:.3f} Hz, damping "
+            f"{e['damping']:.3f}, delay {e['delay_s'] * 1e3:.1f} ms, lag {e['lag_s'] * 1e3:.1f} "
+            f"ms (fit {e['fit_percent']:.1f} %)"
         )
         e = a["time_domain_fit_with_lead"]
         lines.append(

@@ -166,8 +166,8 @@ class WalkEngine:
         self._kappa_plan = self._kappa
         if cfg.balance.enabled:
             self.balance = BalanceLayer(
-                cfg.balance, cfg.plant.delay_s, cfg.model.com_height, cfg.model.gravity,
-                cfg.model.ts, self.body.total_mass,
+                cfg.balance, (cfg.plant.lag_s("x"), cfg.plant.lag_s("y")), cfg.model.com_height,
+                cfg.model.gravity, cfg.model.ts, self.body.total_mass,
                 (0.5 * cfg.gait.sole_length, 0.5 * cfg.gait.sole_width),
             )  # fmt: skip
             self._kappa_plan = self._kappa * cfg.balance.plan_feedback

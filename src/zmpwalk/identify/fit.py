@@ -48,7 +48,9 @@ BASELINE_S = 0.3  # the rest before a step that gives its starting level
 FINAL_S = 0.5  # the end of a step's hold that gives its final level
 LOWER = np.array([0.2, 0.02, 0.2, 0.0])  # mode_hz, damping, dc_gain, delay_s
 UPPER = np.array([10.0, 2.0, 3.0, 0.3])
-MAX_LEAD_S = 0.1  # the extended model's zero
+MAX_LEAD_S = 0.1  # the lead model's zero
+MAX_FAST_SHARE = 0.6  # the fast part of eq. P1: at most this share ...
+MIN_FAST_LAG_S, MAX_FAST_LAG_S = 0.002, 0.1  # ... with a time constant in this range
 
 
 def fit_percent(y: np.ndarray, model: np.ndarray) -> float:
@@ -103,41 +105,58 @@ def _bounded(p: np.ndarray, max_delay: float) -> np.ndarray:
     return np.clip(p, LOWER + 1e-9, upper - 1e-9)
 
 
+MODELS = ("fast", "plain", "lead")  # the [plant] model first; see fit_time_domain
+EXTRA = {  # the model's parameters beyond the mode's four: (name, start, lower, upper, scale)
+    "plain": (),
+    "lead": (("lead_s", 0.5 * MAX_LEAD_S, 0.0, MAX_LEAD_S, 0.01),),
+    "fast": (("fast_share", 0.15, 0.0, MAX_FAST_SHARE, 0.1),
+             ("fast_lag_s", 0.02, MIN_FAST_LAG_S, MAX_FAST_LAG_S, 0.01)),
+}  # fmt: skip
+
+
 def fit_time_domain(
-    rec: Recording, start: StepReading | None, max_delay_s: float, with_lead: bool = False
+    rec: Recording, start: StepReading | None, max_delay_s: float, model: str = "fast"
 ) -> TimeFit:
-    """Least squares on the time response of the whole recording (see the module docstring);
-    ``with_lead`` also fits the model's zero ``lead_s`` (0 to ``MAX_LEAD_S``)."""
+    """Least squares on the time response of the whole recording (see the module docstring).
+
+    ``model``: ``"fast"`` (eq. P1 with its fast part: what ``[plant]`` holds), ``"plain"`` (the
+    mode alone, ``fast_share = 0``) or ``"lead"`` (the mode with a zero ``lead_s``)."""
+    if model not in EXTRA:
+        raise ValueError(f"model must be one of {', '.join(EXTRA)}, got {model!r}")
     dt, u, y = rec.dt, rec.u, rec.y
-    n_model = 5 if with_lead else 4
+    extra = EXTRA[model]
+    names = [e[0] for e in extra]
+
+    def plant_of(p: np.ndarray) -> SecondOrderDelay:
+        return SecondOrderDelay(*p[:4], **dict(zip(names, map(float, p[4:-1]), strict=True)))
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return SecondOrderDelay(*p[:n_model]).simulate(u, dt) + p[-1] - y
+        return plant_of(p).simulate(u, dt) + p[-1] - y
 
     guesses = [np.array([1.7, 0.2, 1.15, 0.04])]
     if start is not None and all(map(math.isfinite, (start.mode_hz, start.damping))):
         guesses.insert(0, np.array([start.mode_hz, start.damping, start.dc_gain, start.delay_s]))
     upper = UPPER.copy()
     upper[3] = max_delay_s
-    lower = np.concatenate([LOWER, [0.0] if with_lead else [], [-0.01]])
-    upper = np.concatenate([upper, [MAX_LEAD_S] if with_lead else [], [0.01]])
-    scale = [1, 0.1, 0.1, 0.01] + ([0.01] if with_lead else []) + [0.001]
+    lower = np.concatenate([LOWER, [e[2] for e in extra], [-0.01]])
+    upper = np.concatenate([upper, [e[3] for e in extra], [0.01]])
+    scale = [1, 0.1, 0.1, 0.01] + [e[4] for e in extra] + [0.001]
     best = None
     for g in guesses:
         for delay in (g[3], 0.0, 0.5 * max_delay_s):
             p0 = _bounded(np.array([*g[:3], delay]), max_delay_s)
-            p0 = np.concatenate([p0, [0.5 * MAX_LEAD_S] if with_lead else [], [0.0]])
+            p0 = np.concatenate([p0, [e[1] for e in extra], [0.0]])
             sol = least_squares(residual, p0, bounds=(lower, upper), x_scale=scale)
             if best is None or sol.cost < best.cost:
                 best = sol
     assert best is not None
-    plant = SecondOrderDelay(*map(float, best.x[:n_model]))
-    model = plant.simulate(u, dt) + best.x[-1]
-    seg_fit = {s.name: fit_percent(y[s.start:s.stop], model[s.start:s.stop])
+    plant = plant_of(best.x)
+    fitted = plant.simulate(u, dt) + best.x[-1]
+    seg_fit = {s.name: fit_percent(y[s.start:s.stop], fitted[s.start:s.stop])
                for s in rec.segments if s.kind != "rest"}  # fmt: skip
     return TimeFit(
-        plant=plant, offset=float(best.x[-1]), model=model, fit_percent=fit_percent(y, model),
-        residual_rms=float(np.sqrt(np.mean((y - model) ** 2))), segment_fit_percent=seg_fit,
+        plant=plant, offset=float(best.x[-1]), model=fitted, fit_percent=fit_percent(y, fitted),
+        residual_rms=float(np.sqrt(np.mean((y - fitted) ** 2))), segment_fit_percent=seg_fit,
     )  # fmt: skip
 
 
@@ -159,23 +178,36 @@ def empirical_transfer(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def fit_frequency_domain(
     rec: Recording, start: SecondOrderDelay, max_delay_s: float
 ) -> FrequencyFit:
-    """Fit the sampled model's frequency response to the chirp's empirical transfer function."""
+    """Fit the sampled model's frequency response to the chirp's empirical transfer function:
+    the model of ``start`` (with its fast part free if it has one, eq. P1), started there."""
     u, y, f, h = empirical_transfer(rec)
+    fast = start.fast_share > 0.0
+    extra = EXTRA["fast"] if fast else ()
+    names = [e[0] for e in extra]
+
+    def plant_of(p: np.ndarray) -> SecondOrderDelay:
+        return SecondOrderDelay(*p[:4], **dict(zip(names, map(float, p[4:]), strict=True)))
 
     def residual(p: np.ndarray) -> np.ndarray:
-        err = SecondOrderDelay(*p).frequency_response(f, rec.dt) - h
+        err = plant_of(p).frequency_response(f, rec.dt) - h
         return np.concatenate([err.real, err.imag])
 
     def log_error(p: np.ndarray) -> float:
-        ratio = SecondOrderDelay(*p).frequency_response(f, rec.dt) / h
+        ratio = plant_of(p).frequency_response(f, rec.dt) / h
         return float(np.sqrt(np.mean(np.log(np.abs(ratio)) ** 2 + np.angle(ratio) ** 2)))
 
     upper = UPPER.copy()
     upper[3] = max_delay_s
+    lower = np.concatenate([LOWER, [e[2] for e in extra]])
+    upper = np.concatenate([upper, [e[3] for e in extra]])
     p0 = _bounded(np.array([start.mode_hz, start.damping, start.dc_gain, start.delay_s]),
                   max_delay_s)  # fmt: skip
-    sol = least_squares(residual, p0, bounds=(LOWER, upper), x_scale=[1, 0.1, 0.1, 0.01])
-    plant = SecondOrderDelay(*map(float, sol.x))
+    if fast:
+        p0 = np.concatenate([p0, np.clip([start.fast_share, start.fast_lag_s], lower[4:] + 1e-9,
+                                         upper[4:] - 1e-9)])  # fmt: skip
+    scale = [1, 0.1, 0.1, 0.01] + [e[4] for e in extra]
+    sol = least_squares(residual, p0, bounds=(lower, upper), x_scale=scale)
+    plant = plant_of(sol.x)
     return FrequencyFit(
         plant=plant, f_hz=f, measured=h, fit_percent=fit_percent(y, plant.simulate(u, rec.dt)),
         rms_log_error=log_error(sol.x),
@@ -242,16 +274,21 @@ class AxisResult:
 
     recording: Recording
     step: StepReading
-    time: TimeFit
+    time: TimeFit  # eq. P1 with its fast part: what [plant] holds
     frequency: FrequencyFit | None
-    time_with_lead: TimeFit  # the extended model (a zero): not in [plant]
+    time_with_lead: TimeFit  # the mode with a zero instead: an alternative, not in [plant]
+    time_plain: TimeFit  # the mode alone (fast_share 0): what [plant] held before
 
 
 def analyze(rec: Recording, max_delay_s: float) -> AxisResult:
-    """The three readings of one axis (the frequency fit only if the schedule had a chirp)."""
+    """The three readings of one axis (the frequency fit only if the schedule had a chirp), and
+    the time fits of the two alternative models."""
     step = step_reading(rec)
     time_fit = fit_time_domain(rec, step, max_delay_s)
     has_chirp = any(s.kind == "chirp" for s in rec.segments)
     freq = fit_frequency_domain(rec, time_fit.plant, max_delay_s) if has_chirp else None
-    lead = fit_time_domain(rec, step, max_delay_s, with_lead=True)
-    return AxisResult(recording=rec, step=step, time=time_fit, frequency=freq, time_with_lead=lead)
+    return AxisResult(
+        recording=rec, step=step, time=time_fit, frequency=freq,
+        time_with_lead=fit_time_domain(rec, step, max_delay_s, model="lead"),
+        time_plain=fit_time_domain(rec, step, max_delay_s, model="plain"),
+    )  # fmt: skip

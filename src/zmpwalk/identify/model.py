@@ -1,13 +1,22 @@
-"""The commanded-to-real CoM model of ``[plant]``: a second-order mode behind a pure delay.
+"""The commanded-to-real CoM model of ``[plant]``: a fast part beside a second-order mode, behind
+a pure delay.
 
-Continuous time, per axis: ``c(s) = K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau} c_cmd(s)`` with
-``w = 2 pi mode_hz``, ``z = damping``, ``K = dc_gain``, ``tau = delay_s`` (optionally times a
-lead ``1 + lead_s s``, a zero, which ``[plant]`` does not carry). The robot receives the
+Continuous time, per axis (eq. P1)::
+
+    c(s) = K [ a / (T_f s + 1) + (1 - a) w^2 / (s^2 + 2 z w s + w^2) ] e^{-s tau} c_cmd(s)
+
+with ``w = 2 pi mode_hz``, ``z = damping``, ``K = dc_gain``, ``tau = delay_s``, ``a =
+fast_share`` (the share of the CoM that follows its command within the first-order lag ``T_f =
+fast_lag_s``: the legs, moved by the joint targets almost at once) and ``1 - a`` through the
+compliance mode (the torso on the compliant joints). ``a = 0`` is the plain mode. The mode may
+carry a lead ``1 + lead_s s`` (a zero, which ``[plant]`` does not carry; an alternative reading
+that ``zmpwalk identify`` reports). Its mean lag, the centroid of the impulse response (eq. P2),
+is ``tau + a T_f + (1 - a) (2 z / w - lead_s)``. The robot receives the
 commanded CoM once per control tick and holds it (zero-order hold, from the tick it was commanded
 at), and the CoM is sampled at the ticks, so the model is discretised exactly for that input
 (:func:`discretize`): with ``tau = (m + f) dt`` (``m`` whole ticks, ``0 <= f < 1``) the input
 changes ``f dt`` into each tick (the "modified z-transform"), which keeps the response smooth in
-``tau`` for least squares.
+``tau`` for least squares; the two parts are discretised alike and added.
 """
 
 from __future__ import annotations
@@ -23,30 +32,46 @@ __all__ = ["SecondOrderDelay", "discretize"]
 
 @dataclass(frozen=True)
 class SecondOrderDelay:
-    """``K w^2 (1 + lead s) / (s^2 + 2 z w s + w^2) e^{-s tau}``.
+    """``K [a / (T_f s + 1) + (1 - a) w^2 (1 + lead s) / (s^2 + 2 z w s + w^2)] e^{-s tau}``
+    (eq. P1).
 
-    The ``[plant]`` keys are the first four; ``lead_s`` (a zero, default 0: the plain mode) is
-    the extended model ``zmpwalk identify`` also fits, for a CoM that starts faster than a pure
-    mode (part of it, the legs, follows the joint targets almost at once)."""
+    The ``[plant]`` keys are all but ``lead_s``: ``mode_hz, damping, dc_gain, delay_s`` and the
+    fast part ``fast_share`` (``a``), ``fast_lag_s`` (``T_f``); ``fast_share = 0`` (the default)
+    is the plain mode. ``lead_s`` (a zero on the mode, default 0) is an alternative extension
+    ``zmpwalk identify`` also fits and reports (docs/walking.md, "Identifying the robot")."""
 
     mode_hz: float
     damping: float
     dc_gain: float
     delay_s: float
     lead_s: float = 0.0
+    fast_share: float = 0.0
+    fast_lag_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.fast_share <= 1.0:
+            raise ValueError(f"fast_share must be in [0, 1], got {self.fast_share!r}")
+        if not self.fast_lag_s >= 0.0:
+            raise ValueError(f"fast_lag_s must be >= 0 s, got {self.fast_lag_s!r}")
 
     @property
     def lag_s(self) -> float:
-        """Mean lag of the response [s]: the centroid of the impulse response,
-        ``delay_s + 2 damping / w - lead_s`` (how far the CoM trails a slow command)."""
-        return self.delay_s + 2 * self.damping / (2 * math.pi * self.mode_hz) - self.lead_s
+        """Mean lag of the response [s] (eq. P2): the centroid of the impulse response,
+        ``delay_s + a fast_lag_s + (1 - a) (2 damping / w - lead_s)`` (how far the CoM trails a
+        slow command)."""
+        a = self.fast_share
+        mode = 2 * self.damping / (2 * math.pi * self.mode_hz) - self.lead_s
+        return self.delay_s + a * self.fast_lag_s + (1 - a) * mode
 
     def as_dict(self) -> dict[str, float]:
+        """The ``[plant]`` keys of one axis."""
         return {
             "mode_hz": float(self.mode_hz),
             "damping": float(self.damping),
             "dc_gain": float(self.dc_gain),
             "delay_s": float(self.delay_s),
+            "fast_share": float(self.fast_share),
+            "fast_lag_s": float(self.fast_lag_s),
         }
 
     def simulate(self, u: np.ndarray, dt: float) -> np.ndarray:
@@ -66,8 +91,9 @@ class SecondOrderDelay:
     def continuous_response(self, f_hz: np.ndarray) -> np.ndarray:
         """``G(j w)`` of the continuous model (no hold, no sampling)."""
         s = 2j * math.pi * np.asarray(f_hz, dtype=float)
-        w = 2 * math.pi * self.mode_hz
-        g = self.dc_gain * w**2 * (1 + self.lead_s * s) / (s**2 + 2 * self.damping * w * s + w**2)
+        w, a = 2 * math.pi * self.mode_hz, self.fast_share
+        mode = w**2 * (1 + self.lead_s * s) / (s**2 + 2 * self.damping * w * s + w**2)
+        g = self.dc_gain * ((1 - a) * mode + a / (self.fast_lag_s * s + 1))
         return g * np.exp(-s * self.delay_s)
 
 
@@ -91,17 +117,32 @@ def _hold_response(w: float, zeta: float, gain: float, h: float) -> tuple[np.nda
     return phi, gamma
 
 
+def _fast_part(plant: SecondOrderDelay, dt: float, m: int, f: float):
+    """``(b, a)`` of the fast part ``K a_f / (T_f s + 1)``, held, sampled and delayed as the
+    mode in :func:`discretize` (``T_f = 0``: the held command itself, one tick late)."""
+    gain = plant.dc_gain * plant.fast_share
+    tf = plant.fast_lag_s
+
+    def decay(h: float) -> float:
+        return math.exp(-h / tf) if tf > 0 else (0.0 if h > 0 else 1.0)
+
+    g_new = gain * (1.0 - decay(dt - f * dt))
+    g_old = decay(dt - f * dt) * gain * (1.0 - decay(f * dt))
+    return np.concatenate([np.zeros(m), [0.0, g_new, g_old]]), np.array([1.0, -decay(dt)])
+
+
 def discretize(plant: SecondOrderDelay, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Transfer function ``(b, a)`` in powers of ``z^-1`` of the held, sampled, delayed model.
 
-    State ``x = (c, c_dot)``, ``x' = A x + B u(t - tau)``. Over a tick the delayed input is the
-    older command for ``f dt`` and the newer for ``(1 - f) dt``:
+    Mode state ``x = (c, c_dot)``, ``x' = A x + B u(t - tau)``. Over a tick the delayed input is
+    the older command for ``f dt`` and the newer for ``(1 - f) dt``:
     ``x[k+1] = Phi(dt) x[k] + Phi(b) Gamma(a) u[k-m-1] + Gamma(b) u[k-m]`` with ``a = f dt``,
-    ``b = dt - a``; ``y[k] = c[k]``.
+    ``b = dt - a``; ``y[k] = c[k]``. The fast part (eq. P1) alike, its transfer function added.
     """
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
-    w, zeta, gain = 2 * math.pi * plant.mode_hz, plant.damping, plant.dc_gain
+    w, zeta = 2 * math.pi * plant.mode_hz, plant.damping
+    gain = plant.dc_gain * (1.0 - plant.fast_share)
     ticks = plant.delay_s / dt
     m = int(math.floor(ticks + 1e-12))
     f = min(max(ticks - m, 0.0), 1.0)
@@ -123,4 +164,11 @@ def discretize(plant: SecondOrderDelay, dt: float) -> tuple[np.ndarray, np.ndarr
     num_new = np.array([0.0, n1, n2, 0.0])
     num_old = np.array([0.0, 0.0, o1, o2])
     num = np.concatenate([np.zeros(m), num_new + num_old])
-    return num, den
+    if plant.fast_share == 0.0:
+        return num, den
+    num_f, den_f = _fast_part(plant, dt, m, f)
+    n = max(len(num) + 1, len(num_f) + 2)
+    total = np.zeros(n)
+    total[: len(num) + 1] += np.convolve(num, den_f)
+    total[: len(num_f) + 2] += np.convolve(num_f, den)
+    return total, np.convolve(den, den_f)

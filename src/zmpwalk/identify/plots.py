@@ -17,12 +17,14 @@ from zmpwalk.identify.fit import AxisResult, empirical_transfer
 __all__ = ["plot_identification"]
 
 COLORS = {"meas": "0.15", "time": "tab:blue", "freq": "tab:orange", "cmd": "0.6",
-          "lead": "tab:green"}  # fmt: skip
+          "lead": "tab:green", "plain": "tab:red"}  # fmt: skip
 
 
 def _label(name: str, p) -> str:
+    fast = (f", fast {p.fast_share:.2f} x {p.fast_lag_s * 1e3:.0f} ms"
+            if p.fast_share > 0 else "")  # fmt: skip
     return (f"{name}: {p.mode_hz:.2f} Hz, damping {p.damping:.2f}, gain {p.dc_gain:.2f}, "
-            f"delay {p.delay_s * 1e3:.0f} ms")  # fmt: skip
+            f"delay {p.delay_s * 1e3:.0f} ms{fast}, lag {p.lag_s * 1e3:.0f} ms")  # fmt: skip
 
 
 def _step_panel(ax, r: AxisResult) -> None:
@@ -34,6 +36,9 @@ def _step_panel(ax, r: AxisResult) -> None:
     if r.frequency is not None:
         ax.plot(s.t, r.frequency.plant.simulate(unit, rec.dt), color=COLORS["freq"], lw=1.0,
                 ls="--", label=_label("frequency fit", r.frequency.plant))  # fmt: skip
+    plain = r.time_plain.plant
+    ax.plot(s.t, plain.simulate(unit, rec.dt), color=COLORS["plain"], lw=1.0, ls="-.",
+            label=_label("the mode alone", plain))  # fmt: skip
     lead = r.time_with_lead.plant
     ax.plot(s.t, lead.simulate(unit, rec.dt), color=COLORS["lead"], lw=1.0, ls=":",
             label=_label("with a lead zero", lead) + f", lead {lead.lead_s * 1e3:.0f} ms")
@@ -118,8 +123,8 @@ def plot_identification(path: Path, results: list[AxisResult]) -> None:
         _bode_panels(col[3], col[4], r)
         for ax in col:
             ax.grid(alpha=0.3)
-    fig.suptitle("zmpwalk identify: commanded -> measured CoM (encoders + IMU), second-order "
-                 "mode + delay", fontsize=11)  # fmt: skip
+    fig.suptitle("zmpwalk identify: commanded -> measured CoM (encoders + IMU), a fast share "
+                 "beside a second-order mode, + delay", fontsize=11)  # fmt: skip
     fig.tight_layout(rect=(0, 0, 1, 0.985))
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -1,10 +1,12 @@
 """What ``zmpwalk identify`` leaves behind: ``plant.toml``, ``identify.json``, ``identify.csv``,
 ``identify.png``.
 
-- ``plant.toml``: the ``[plant]`` table (the time-domain fit; forward axis in the scalar keys,
-  the lateral axis in the ``_y`` keys), loadable with ``--config``;
+- ``plant.toml``: the ``[plant]`` table (the time-domain fit of eq. P1, the mode with its fast
+  share; forward axis in the scalar keys, the lateral axis in the ``_y`` keys; one axis
+  identified: both), loadable with ``--config``;
 - ``identify.json``: per axis the three readings (time fit, frequency fit, direct step
-  reading) and the time fit of the extended model (a lead zero, not in ``[plant]``), with their
+  reading) and the time fits of the alternative models (the mode alone, the mode with a lead
+  zero; not in ``[plant]``), with their
   fit quality, the mean lags, whether the axes differ materially, the experiment schedule and
   the configuration;
 - ``identify.csv``: the log, one row per control tick and axis (command, measured CoM, true CoM
@@ -40,12 +42,12 @@ MATERIAL_DELAY_S = 0.01
 
 def plant_table(results: list[AxisResult]) -> dict[str, float]:
     """The ``[plant]`` keys from the time-domain fits: x in the scalar keys (y if x was not
-    identified), y also in the ``_y`` keys. Raises ``ValueError`` if a value is outside the
-    section's allowed range (the fit then describes no robot the balance layer can use)."""
+    identified), y in the ``_y`` keys (x's again if y was not identified: the section's lateral
+    defaults are another robot's). Raises ``ValueError`` if a value is outside the section's
+    allowed range (the fit then describes no robot the balance layer can use)."""
     by_axis = {r.recording.axis: r.time.plant.as_dict() for r in results}
     table = dict(by_axis.get("x", by_axis.get("y", {})))
-    if "y" in by_axis:
-        table.update({f"{k}_y": v for k, v in by_axis["y"].items()})
+    table.update({f"{k}_y": v for k, v in by_axis.get("y", table).items()})
     table = {k: round(v, 4) for k, v in table.items()}
     try:
         from_mapping(PlantConfig, table, prefix="plant.")
@@ -78,6 +80,8 @@ def _plant_json(p: SecondOrderDelay) -> dict[str, float]:
     out = {**p.as_dict(), "lag_s": p.lag_s}
     if p.lead_s:
         out["lead_s"] = p.lead_s
+    if not p.fast_share:
+        del out["fast_share"], out["fast_lag_s"]
     return out
 
 
@@ -93,6 +97,7 @@ def _axis_json(r: AxisResult) -> dict[str, Any]:
     rec = r.recording
     out: dict[str, Any] = {
         "time_domain_fit": _fit_json(tf),
+        "time_domain_fit_plain": _fit_json(r.time_plain),
         "time_domain_fit_with_lead": _fit_json(r.time_with_lead),
         "step_response_reading": {
             "dc_gain": s.dc_gain, "overshoot": s.overshoot, "peak_time_s": s.peak_time_s,
@@ -118,9 +123,9 @@ def summary(results: list[AxisResult], context: dict[str, Any]) -> dict[str, Any
     """The ``identify.json`` document."""
     return {
         "plant": plant_table(results),
-        "lag_note": "lag_s = delay_s + 2 damping / (2 pi mode_hz), the centroid of the impulse "
-        "response; the step reading's lag_s is the area between the normalised step response "
-        "and 1 (model-free)",
+        "lag_note": "lag_s = delay_s + fast_share fast_lag_s + (1 - fast_share) (2 damping / "
+        "(2 pi mode_hz) - lead_s), the centroid of the impulse response; the step reading's "
+        "lag_s is the area between the normalised step response and 1 (model-free)",
         "axes": {r.recording.axis: _axis_json(r) for r in results},
         "axes_comparison": axes_comparison(results),
         "schedule": [
