@@ -13,7 +13,8 @@ obeys ``xi_dot = omega (xi - p)``: a first-order unstable system driven by the Z
 from the plan. The real ZMP follows a commanded one through a lag (servo compliance and
 filtering; Kajita et al. 2010 model it as first order), ``T dp_dot = dp_cmd - dp``, with ``T``
 the identified plant's mean lag per axis (``[plant]``, ``PlantConfig.lag_s``, eq. P2: the first
-order lag with the same low-frequency phase). With the feedback ``dp_cmd = k e`` the error dynamics are
+order lag with the same low-frequency phase). With the feedback ``dp_cmd = k e`` the error
+dynamics are
 
     [e_dot ]   [ omega   -omega ] [e ]
     [dp_dot] = [ k/T     -1/T   ] [dp]                                          (B2)
