@@ -11,7 +11,7 @@ import pytest
 from scipy import signal
 
 from zmpwalk.cli import main
-from zmpwalk.config import ConfigError, config_from_mapping, load_config
+from zmpwalk.config import Config, ConfigError, config_from_mapping, load_config
 from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.identify.experiment import Recording, axis_schedule
 from zmpwalk.identify.fit import fit_frequency_domain, fit_time_domain, step_reading
@@ -267,6 +267,34 @@ def test_plant_lateral_keys_default_to_the_identified_lateral_model(tmp_path):
         config_from_mapping({"plant": {"fast_share": 1.5}})
     with pytest.raises(ValueError, match="axis must be"):
         plant.axis("z")
+
+
+@pytest.mark.slow
+def test_a_plant_toml_sets_the_balance_layers_gain_per_axis_from_its_mean_lag(tmp_path):
+    """The balance layer's capture-point gain (B3) is designed per axis on the [plant] model's
+    mean lag (eq. P2): a softer robot's identified model (more lag) gives a smaller gain."""
+    from zmpwalk.balance.design import dcm_gain
+    from zmpwalk.engine.walk import WalkEngine, standing_posture
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    soft = tmp_path / "plant.toml"  # identified on servo_kp 35 (docs/walking.md)
+    soft.write_text("[plant]\nmode_hz = 1.367\ndamping = 0.288\ndc_gain = 1.364\n"
+                    "fast_share = 0.154\nfast_lag_s = 0.0467\nmode_hz_y = 3.018\n"
+                    "damping_y = 0.452\nfast_share_y = 0.105\nfast_lag_s_y = 0.0549\n")  # fmt: skip
+    gains = {}
+    for name, cfg in (("default", Config()), ("soft", load_config(soft))):
+        q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+        with MujocoNao(cfg.robot, cfg.sensors, posture=q0) as robot:
+            gains[name] = WalkEngine(cfg, robot, q0).balance.gain
+        omega = math.sqrt(cfg.model.gravity / cfg.model.com_height)
+        for k, axis in enumerate("xy"):
+            mode, damping, _, delay = cfg.plant.axis(axis)
+            share, fast_lag = cfg.plant.fast(axis)
+            lag = _area_lag(_transfer(mode, damping, 1.0, share, fast_lag), delay)
+            assert gains[name][k] == pytest.approx(
+                dcm_gain(omega, lag, cfg.balance.dcm_damping), rel=1e-3), (name, axis)  # fmt: skip
+    assert np.all(gains["soft"] < gains["default"] - 0.05)
 
 
 @pytest.mark.slow
