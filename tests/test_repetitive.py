@@ -17,9 +17,11 @@ from zmpwalk.balance.repetitive import (
     coefficients,
     harmonics,
     measured_local,
+    plant_model,
     plant_response,
     synthesize,
 )
+from zmpwalk.identify.model import SecondOrderDelay
 from zmpwalk.model.config import PlantConfig
 
 N, TS = 36, 0.01  # the default gait: 6 + 30 ticks per step
@@ -62,15 +64,20 @@ def test_synthesize_inverts_coefficients_with_derivatives(antiperiodic):
     assert np.allclose(values[2], ddf, atol=1e-7)
 
 
-def test_plant_response_matches_scipy_frequency_response():
-    h, g, fn, zeta, gain, delay = 0.26, 9.81, 1.754, 0.272, 1.218, 0.02
+@pytest.mark.parametrize("share, fast_lag", [(0.0, 0.0), (0.169, 0.0309)])
+def test_plant_response_matches_scipy_frequency_response(share, fast_lag):
+    h, g, fn, zeta, gain, delay = 0.26, 9.81, 1.719, 0.235, 1.232, 0.02
     w = np.array([2.0, 8.7, 17.5, 30.0])
     wn = 2 * math.pi * fn
-    # (1 - (h/g) s^2) K wn^2 / (s^2 + 2 zeta wn s + wn^2), times the delay
-    num = np.polymul([-h / g, 0.0, 1.0], [gain * wn**2])
-    _, resp = signal.freqs(num, [1.0, 2 * zeta * wn, wn**2], worN=w)
+    # (1 - (h/g) s^2) K [a / (T_f s + 1) + (1 - a) wn^2 / (s^2 + 2 zeta wn s + wn^2)] e^{-s T}
+    mode_den = [1.0, 2 * zeta * wn, wn**2]
+    fast_den = [fast_lag, 1.0]
+    num = np.polyadd(share * np.array(mode_den), np.polymul([(1 - share) * wn**2], fast_den))
+    num = np.polymul(np.polymul([-h / g, 0.0, 1.0], [gain]), num)
+    _, resp = signal.freqs(num, np.polymul(mode_den, fast_den), worN=w)
     expected = resp * np.exp(-1j * w * delay)
-    assert np.allclose(plant_response(w, h, g, fn, zeta, gain, delay), expected)
+    model = SecondOrderDelay(fn, zeta, gain, delay, fast_share=share, fast_lag_s=fast_lag)
+    assert np.allclose(plant_response(w, h, g, model), expected)
 
 
 def test_measured_local_is_the_zmp_in_the_mirrored_foot_frame():
@@ -98,12 +105,16 @@ def _simulate(cfg: RepetitiveConfig, plant: PlantConfig, true_plant: PlantConfig
     dist = {ax: (rng.normal(size=len(ks[ax])) + 1j * rng.normal(size=len(ks[ax]))) * 4e-3
             for ax in "xy"}  # fmt: skip
     true = {
-        ax: plant_response(2 * math.pi * ks[ax] / (N * TS), 0.26, 9.81, *true_plant.axis(ax))
+        ax: plant_response(2 * math.pi * ks[ax] / (N * TS), 0.26, 9.81, plant_model(true_plant, ax))
         for ax in "xy"
     }
     rms = []
     for s in range(1, steps + 1):
-        sign = _phase(s, 0).sign  # yaw 0: the local frame is the world's, y mirrored
+        # as in the engine, the previous step is learned from when this one's data begins
+        first = _phase(s, 0)
+        rep.record(s * 1000, (first.x, first.y), first)
+        rep.observe(s * 1000, np.zeros(2), valid=True)  # overwritten below
+        sign = first.sign  # yaw 0: the local frame is the world's, y mirrored
         applied = np.array([rep.offset(_phase(s, b))[:, 0] for b in range(N)])  # (N, 2) world
         local = applied * (1.0, sign)
         err = np.zeros((N, 2))
@@ -123,13 +134,10 @@ def test_learning_cancels_a_periodic_error_with_a_model_phase_error():
     """The robot's plant differs from the model (mode 20 % off, a 10 ms delay the model does
     not have): the error still falls below 10 % of the first step's within 25 steps."""
     cfg = RepetitiveConfig(enabled=True)
-    model = PlantConfig(
-        mode_hz=1.754, damping=0.272, dc_gain=1.218, delay_s=0.0,
-        mode_hz_y=3.641, damping_y=0.402, dc_gain_y=1.07, delay_s_y=0.0,
-    )  # fmt: skip
+    model = PlantConfig()  # the defaults: identified on the simulated NAO
     robot = PlantConfig(
-        mode_hz=1.4, damping=0.3, dc_gain=1.3, delay_s=0.01,
-        mode_hz_y=4.3, damping_y=0.35, dc_gain_y=1.04, delay_s_y=0.01,
+        mode_hz=1.4, damping=0.3, dc_gain=1.3, delay_s=0.01, fast_share=0.1, fast_lag_s=0.02,
+        mode_hz_y=4.3, damping_y=0.35, dc_gain_y=1.04, delay_s_y=0.01, fast_share_y=0.0,
     )  # fmt: skip
     rep, rms = _simulate(cfg, model, robot, 25)
     assert rms[-1] < 0.1 * rms[0], rms

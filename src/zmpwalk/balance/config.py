@@ -87,7 +87,7 @@ class RepetitiveConfig:
     :mod:`zmpwalk.balance.repetitive`): the ZMP error that repeats from step to step, learned
     from the FSRs after every step and cancelled through the plant model of ``[plant]``."""
 
-    enabled: bool = param(False, doc="learn and apply the correction (off: the plan's CoM as is)")
+    enabled: bool = param(True, doc="learn and apply the correction (off: the plan's CoM as is)")
     gain: tuple[float, float] = param(
         (0.5, 0.3), gt=0.0, le=1.0,
         doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",

@@ -21,8 +21,10 @@ and the plant's response ``H(omega)`` from commanded CoM to real ZMP (the cart-t
 ``1 + (h/g) omega^2`` of the real CoM, which follows the commanded one through the identified
 compliance mode, ``[plant]``):
 
-    H(omega) = (1 + h omega^2 / g) K w_n^2 exp(-i omega T) / (w_n^2 - omega^2 + 2 i zeta w_n omega)
-                                                                                    (R3)
+    H(omega) = (1 + h omega^2 / g) G(i omega)                                          (R3)
+
+with ``G`` the identified commanded-to-real CoM model (eq. P1, :mod:`zmpwalk.identify.model`):
+``K [a / (T_f s + 1) + (1 - a) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2)] exp(-s T)``,
 
 the learned correction of the commanded CoM is updated after every complete step as
 
@@ -48,10 +50,12 @@ import math
 import numpy as np
 
 from zmpwalk.balance.config import RepetitiveConfig
+from zmpwalk.identify.model import SecondOrderDelay
 
 __all__ = [
     "harmonics",
     "plant_response",
+    "plant_model",
     "coefficients",
     "synthesize",
     "StepPhase",
@@ -76,18 +80,22 @@ def harmonics(n_bins: int, ts: float, max_hz: float, antiperiodic: bool) -> np.n
 
 
 def plant_response(
-    omega: np.ndarray, com_height: float, gravity: float, mode_hz: float, damping: float,
-    dc_gain: float, delay_s: float,
-) -> np.ndarray:  # fmt: skip
-    """``H(omega)`` of (R3): real ZMP per commanded CoM at the angular frequencies ``omega``."""
+    omega: np.ndarray, com_height: float, gravity: float, model: SecondOrderDelay
+) -> np.ndarray:
+    """``H(omega)`` of (R3): real ZMP per commanded CoM at the angular frequencies ``omega``,
+    for the commanded-to-real CoM ``model`` (eq. P1)."""
     w = np.asarray(omega, dtype=float)
-    wn = 2.0 * math.pi * mode_hz
-    mode = dc_gain * wn**2 / (wn**2 - w**2 + 2j * damping * wn * w)
-    return (1.0 + com_height / gravity * w**2) * mode * np.exp(-1j * w * delay_s)
+    return (1.0 + com_height / gravity * w**2) * model.continuous_response(w / (2.0 * math.pi))
 
 
 def _response(model, com_height: float, gravity: float, omega: np.ndarray) -> np.ndarray:
-    return plant_response(omega, com_height, gravity, *model)
+    return plant_response(omega, com_height, gravity, model)
+
+
+def plant_model(plant, axis: str) -> SecondOrderDelay:
+    """The ``[plant]`` section's model (eq. P1) of ``axis`` ("x" or "y")."""
+    share, lag = plant.fast(axis)
+    return SecondOrderDelay(*plant.axis(axis), fast_share=share, fast_lag_s=lag)
 
 
 def coefficients(signal: np.ndarray, ks: np.ndarray) -> np.ndarray:
@@ -210,7 +218,7 @@ class RepetitiveCorrection:
     def __init__(self, cfg: RepetitiveConfig, plant, com_height: float, gravity: float, ts: float):
         self.cfg = cfg
         self.ts = ts
-        models = {ax: plant.axis(ax) for ax in _AXES}
+        models = {ax: plant_model(plant, ax) for ax in _AXES}
         self._responses = {
             ax: functools.partial(_response, models[ax], com_height, gravity) for ax in _AXES
         }
