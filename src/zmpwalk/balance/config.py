@@ -92,6 +92,11 @@ class RepetitiveConfig:
         (0.5, 0.3), gt=0.0, le=1.0,
         doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",
     )  # fmt: skip
+    model: str = param(
+        "mode", choices=("mode", "full"),
+        doc="plant model of eq. R3: the [plant] compliance mode alone, or with its fast share "
+        "(the full eq. P1; its phase above ~5 Hz made the walks' 11 Hz harmonic diverge)",
+    )  # fmt: skip
     max_hz: float = param(
         12.0, gt=0.0, le=50.0,
         doc="highest harmonic learned [Hz] (the plant model is trusted up to about here)",

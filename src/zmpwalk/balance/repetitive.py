@@ -24,7 +24,8 @@ compliance mode, ``[plant]``):
     H(omega) = (1 + h omega^2 / g) G(i omega)                                          (R3)
 
 with ``G`` the identified commanded-to-real CoM model (eq. P1, :mod:`zmpwalk.identify.model`):
-``K [a / (T_f s + 1) + (1 - a) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2)] exp(-s T)``,
+``K [a / (T_f s + 1) + (1 - a) w_n^2 / (s^2 + 2 zeta w_n s + w_n^2)] exp(-s T)``, by default
+its compliance mode alone (``a = 0``, ``[repetitive] model``: what was measured to learn best),
 
 the learned correction of the commanded CoM is updated after every complete step as
 
@@ -92,9 +93,10 @@ def _response(model, com_height: float, gravity: float, omega: np.ndarray) -> np
     return plant_response(omega, com_height, gravity, model)
 
 
-def plant_model(plant, axis: str) -> SecondOrderDelay:
-    """The ``[plant]`` section's model (eq. P1) of ``axis`` ("x" or "y")."""
-    share, lag = plant.fast(axis)
+def plant_model(plant, axis: str, fast: bool = True) -> SecondOrderDelay:
+    """The ``[plant]`` section's model (eq. P1) of ``axis`` ("x" or "y"); ``fast`` False: the
+    compliance mode alone (its fast share left out)."""
+    share, lag = plant.fast(axis) if fast else (0.0, 0.0)
     return SecondOrderDelay(*plant.axis(axis), fast_share=share, fast_lag_s=lag)
 
 
@@ -218,7 +220,7 @@ class RepetitiveCorrection:
     def __init__(self, cfg: RepetitiveConfig, plant, com_height: float, gravity: float, ts: float):
         self.cfg = cfg
         self.ts = ts
-        models = {ax: plant_model(plant, ax) for ax in _AXES}
+        models = {ax: plant_model(plant, ax, cfg.model == "full") for ax in _AXES}
         self._responses = {
             ax: functools.partial(_response, models[ax], com_height, gravity) for ax in _AXES
         }
