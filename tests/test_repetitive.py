@@ -131,12 +131,13 @@ def _simulate(cfg: RepetitiveConfig, plant: PlantConfig, true_plant: PlantConfig
 
 
 def test_learning_cancels_a_periodic_error_with_a_model_phase_error():
-    """The robot's plant differs from the model (mode 20 % off, a 10 ms delay the model does
-    not have): the error still falls below 10 % of the first step's within 25 steps."""
+    """The robot's plant differs from the learner's model (the default ``[plant]`` mode: the
+    robot's mode 20 % lower in x, 18 % higher in y, other damping and gain, a 10 ms delay the
+    model does not have): the error still falls below 10 % of the first step's in 25 steps."""
     cfg = RepetitiveConfig(enabled=True)
     model = PlantConfig()  # the defaults: identified on the simulated NAO
     robot = PlantConfig(
-        mode_hz=1.4, damping=0.3, dc_gain=1.3, delay_s=0.01, fast_share=0.1, fast_lag_s=0.02,
+        mode_hz=1.4, damping=0.3, dc_gain=1.3, delay_s=0.01, fast_share=0.0,
         mode_hz_y=4.3, damping_y=0.35, dc_gain_y=1.04, delay_s_y=0.01, fast_share_y=0.0,
     )  # fmt: skip
     rep, rms = _simulate(cfg, model, robot, 25)
