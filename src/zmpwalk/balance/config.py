@@ -24,6 +24,12 @@ class BalanceConfig:
         doc="fraction of the planned joint load pre-compensated (q_des - J^T f / kp, eq. B5) on "
         "the (pitch, roll) joints of the loaded legs",
     )  # fmt: skip
+    load_split: str = param(
+        "measured", choices=("measured", "ramp"),
+        doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
+        "measured split after touch-down to the planned one at lift-off (no jump at the "
+        "changes of support; docs/walking.md, \"Executable commands\")",
+    )  # fmt: skip
     dcm_damping: float = param(
         1.0, gt=0.05, le=5.0,
         doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",

@@ -95,12 +95,17 @@ class BalanceLayer:
         self.zmp_demand = p + self._axis * feedback
         return self.zmp_demand
 
-    def _cops(self, p: np.ndarray, soles: dict, contact: tuple[str, ...], loads) -> dict:
+    def _cops(
+        self, p: np.ndarray, soles: dict, contact: tuple[str, ...], loads, progress=None
+    ) -> dict:
         """Per loaded foot: (load fraction, CoP in the world (2,)) for a total ZMP ``p``.
 
         In double support the load fraction is the measured one (``loads`` (left, right) [N],
         the FSR totals) when given: a foot that has not landed yet must not be bent for a load
-        it does not carry (it would land on its edge).
+        it does not carry (it would land on its edge). With ``progress`` (the fraction of the
+        double support elapsed, ``load_split = "ramp"``) it moves from the measured split to the
+        planned one (``p``'s) as the double support goes on, so that it joins the single
+        supports on both sides without a jump (:mod:`zmpwalk.engine.transitions`).
         """
         if len(contact) == 1:
             side = contact[0]
@@ -109,7 +114,9 @@ class BalanceLayer:
             p, soles["left"][:2, 3], soles["right"][:2, 3]
         )
         if loads is not None and loads[0] + loads[1] > 1.0:
-            w = float(loads[0] / (loads[0] + loads[1]))
+            measured = float(loads[0] / (loads[0] + loads[1]))
+            lam = 0.0 if progress is None else min(max(progress, 0.0), 1.0)
+            w = measured + lam * (float(w) - measured)
         return {
             "left": (w, design.clip_to_sole(cop_l, soles["left"], *self.half)),
             "right": (1.0 - w, design.clip_to_sole(cop_r, soles["right"], *self.half)),
@@ -117,16 +124,17 @@ class BalanceLayer:
 
     def apply(
         self, q: np.ndarray, torso: np.ndarray, soles: dict, contact: tuple[str, ...],
-        x_cmd: np.ndarray, deviation: np.ndarray, loads=None,
+        x_cmd: np.ndarray, deviation: np.ndarray, loads=None, progress=None,
     ) -> np.ndarray:  # fmt: skip
         """Joint targets (26,) realising the balance ZMP from the IK posture ``q`` (26,).
 
         ``torso`` (4x4, world): the commanded torso pose ``q`` was solved for; ``soles``: world
         poses (4x4) of the sole centres; ``contact``: the loaded feet; ``x_cmd`` (2, 3) the
-        commanded CoM state and ``deviation`` (2, 3) the estimated one, both for this command.
+        commanded CoM state and ``deviation`` (2, 3) the estimated one, both for this command;
+        ``progress``: the double support's elapsed fraction (:meth:`_cops`; None: measured split).
         """
         p = self.zmp_command(x_cmd, deviation)
-        cops = self._cops(p, soles, contact, loads)
+        cops = self._cops(p, soles, contact, loads, progress)
         total = sum(w * c for w, c in cops.values())
         self.zmp_target = total
         self.saturated = False  # can the support's ankle hold the capture point?

@@ -67,6 +67,12 @@ class EngineConfig:
     swing_in_measured_torso: bool = param(
         True, doc="place the swing foot relative to the measured torso pose (IMU + support leg)"
     )
+    swing_frame_blend: tuple[float, float] = param(
+        (0.0, 0.0), ge=0.0, le=0.5,
+        doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
+        "to the measured torso after lift-off, and back before touch-down (0: it switches in "
+        "one tick at that end; docs/walking.md, \"Executable commands\")",
+    )  # fmt: skip
     torso_pitch: float = param(0.0, ge=-0.3, le=0.3, doc="constant torso lean [rad]")
     ik_iterations: int = param(1, ge=1, le=10, doc="torso-placement iterations per tick")
     fall_stop: bool = param(True, doc="end the run at the first tick the robot is fallen")

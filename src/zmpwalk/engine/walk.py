@@ -37,6 +37,7 @@ from zmpwalk.balance import BalanceLayer
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
+from zmpwalk.engine.transitions import blend_pose, double_support_progress, swing_frame_weight
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.gait.footsteps import Footstep
@@ -236,12 +237,37 @@ class WalkEngine:
             self._last_shift = key
             self.planner.correct_step(k, shift, kp=1.0)
 
-    def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
+    def _balance(
+        self, q, torso, soles, fs_next, support, deviation, frame, progress=None
+    ) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
         contact = ("left", "right") if fs_next.both_on_ground else (support,)
+        loads = (frame.load_left, frame.load_right)
         return self.balance.apply(
-            q, torso, soles, contact, self.x_cmd, deviation, (frame.load_left, frame.load_right)
+            q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
+
+    def _swing_frame(self, frame, fs, fs_next):
+        """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
+
+        ``engine.swing_frame_blend = (0, 0)``: the measured torso frame from the second tick of
+        the single support on; else ramped in and/or out over the swing
+        (:func:`~zmpwalk.engine.transitions.swing_frame_weight`).
+        """
+        eng = self.cfg.engine
+        if not eng.swing_in_measured_torso or fs_next.both_on_ground:
+            return None, None, None
+        if eng.swing_frame_blend[0] == 0.0:
+            if fs.both_on_ground:
+                return None, None, None
+            if eng.swing_frame_blend[1] == 0.0:
+                return fs_next.swing_side, self._measured_torso(frame, fs.support), None
+        w = swing_frame_weight(fs_next.swing_phase, *eng.swing_frame_blend)
+
+        def blend(commanded, measured):
+            return blend_pose(commanded, measured, w)
+
+        return fs_next.swing_side, self._measured_torso(frame, fs_next.support), blend
 
     # ---------------------------------------------------------------- walking where it is sent
     def _odometry_hook(self, frame, k: int) -> None:
@@ -379,21 +405,19 @@ class WalkEngine:
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
         yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
-        swing, measured_torso = None, None
-        if (
-            self.cfg.engine.swing_in_measured_torso
-            and not fs_next.both_on_ground
-            and not fs.both_on_ground
-        ):
-            swing = fs_next.swing_side
-            measured_torso = self._measured_torso(frame, fs.support)
+        swing, measured_torso, blend = self._swing_frame(frame, fs, fs_next)
         sol = self.ik.solve(
             com_target, t_left, t_right, yaw, support, correct=self._correct(frame),
-            swing=swing, measured_torso=measured_torso,
+            swing=swing, measured_torso=measured_torso, blend=blend,
         )  # fmt: skip
         q_cmd = sol.q
         if self.balance is not None:
-            q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
+            progress = None
+            if self.cfg.balance.load_split == "ramp":
+                progress = double_support_progress(self.plan.phase, k_next)
+            q_cmd = self._balance(
+                q_cmd, sol.torso, soles, fs_next, support, deviation, frame, progress
+            )
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics

@@ -98,6 +98,7 @@ class WholeBodyIK:
         correct=None,
         swing: str | None = None,
         measured_torso: np.ndarray | None = None,
+        blend=None,
     ) -> PostureSolution:
         """Posture for a world CoM target (3,) and world sole poses (4x4 each).
 
@@ -115,6 +116,8 @@ class WholeBodyIK:
         swing foot planned in the commanded torso frame centimetres off its world target (and
         into the ground early); expressed in the measured torso frame it lands where the gait
         planned it. The support leg keeps the commanded torso, which its servos push towards.
+        ``blend(commanded, measured) -> 4x4``, if given, chooses the swing foot's torso frame
+        between the two (``zmpwalk.engine.transitions.blend_pose`` at the swing's weight).
         """
         rot = yaw_rotation(torso_yaw, self.torso_pitch)
         q = self.q.copy()
@@ -126,7 +129,8 @@ class WholeBodyIK:
             inv = inverse_pose(torso)
             t_left, t_right = inv @ left_foot, inv @ right_foot
             if swing is not None and measured_torso is not None:
-                inv_m = inverse_pose(measured_torso)
+                frame = measured_torso if blend is None else blend(torso, measured_torso)
+                inv_m = inverse_pose(frame)
                 if swing == "left":
                     t_left = inv_m @ left_foot
                 else:
