@@ -73,6 +73,14 @@ class EngineConfig:
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
         "one tick at that end; docs/walking.md, \"Executable commands\")",
     )  # fmt: skip
+    rate_limit: str = param(
+        "off", choices=("off", "joint", "leg"),
+        doc="the engine keeps its joint targets within the NAO's speed limits: off (the servos "
+        "cut what exceeds them), joint by joint, or each leg scaled as one (nao/rate_limit.py)",
+    )  # fmt: skip
+    rate_margin: float = param(
+        1.0, gt=0.0, le=1.0, doc="fraction of the joints' velocity_limit engine.rate_limit allows"
+    )
     torso_pitch: float = param(0.0, ge=-0.3, le=0.3, doc="constant torso lean [rad]")
     ik_iterations: int = param(1, ge=1, le=10, doc="torso-placement iterations per tick")
     fall_stop: bool = param(True, doc="end the run at the first tick the robot is fallen")

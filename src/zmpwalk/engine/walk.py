@@ -57,6 +57,7 @@ from zmpwalk.nao.odometry import (
     level_to_world_offset,
     relative_pose,
 )
+from zmpwalk.nao.rate_limit import JointRateLimiter
 from zmpwalk.nao.stabilizer import BalanceStabilizer
 from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
@@ -132,6 +133,11 @@ class WalkEngine:
             base_posture, iterations=eng.ik_iterations, torso_pitch=eng.torso_pitch
         )
         self.actuation = ActuationCorrection(eng.actuation_gamma)
+        self.rate_limiter = None  # joint targets within the servos' speed limits (nao/rate_limit)
+        if eng.rate_limit != "off":
+            self.rate_limiter = JointRateLimiter(
+                eng.rate_limit, cfg.model.ts, eng.rate_margin, base_posture
+            )
         self.stabilizer = BalanceStabilizer(
             eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
             support_only=eng.stabilizer_support_only,
@@ -420,6 +426,8 @@ class WalkEngine:
             )
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.rate_limiter is not None:
+            q_cmd = self.rate_limiter.limit(q_cmd)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
         robot.step()
