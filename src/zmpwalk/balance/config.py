@@ -25,7 +25,7 @@ class BalanceConfig:
         "the (pitch, roll) joints of the loaded legs",
     )  # fmt: skip
     load_split: str = param(
-        "measured", choices=("measured", "ramp"),
+        "ramp", choices=("measured", "ramp"),
         doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
         "measured split after touch-down to the planned one at lift-off (no jump at the "
         "changes of support; docs/walking.md, \"Executable commands\")",

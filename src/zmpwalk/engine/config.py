@@ -68,15 +68,17 @@ class EngineConfig:
         True, doc="place the swing foot relative to the measured torso pose (IMU + support leg)"
     )
     swing_frame_blend: tuple[float, float] = param(
-        (0.0, 0.0), ge=0.0, le=0.5,
+        (0.0, 0.2), ge=0.0, le=0.5,
         doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
-        "one tick at that end; docs/walking.md, \"Executable commands\")",
+        "one tick at that end; (0, 0) is the engine before; docs/walking.md, \"Executable "
+        "commands\": the touch-down blend took y RMSE from 17.6 to 10.7 mm at 0.14 m/s)",
     )  # fmt: skip
     rate_limit: str = param(
-        "off", choices=("off", "joint", "leg"),
+        "off", choices=("off", "joint", "leg", "sagittal"),
         doc="the engine keeps its joint targets within the NAO's speed limits: off (the servos "
-        "cut what exceeds them), joint by joint, or each leg scaled as one (nao/rate_limit.py)",
+        "cut what exceeds them), joint by joint, each leg scaled as one, or each leg's pitch "
+        "chain scaled as one (nao/rate_limit.py)",
     )  # fmt: skip
     rate_margin: float = param(
         1.0, gt=0.0, le=1.0, doc="fraction of the joints' velocity_limit engine.rate_limit allows"

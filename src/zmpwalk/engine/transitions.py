@@ -77,4 +77,3 @@ def double_support_progress(phase: np.ndarray, k: int) -> float | None:
     if end == begin:
         return 1.0
     return (k - begin) / (end - begin)
-

@@ -10,7 +10,10 @@ the servos execute and its next command starts from there:
 - ``"leg"``: each leg's five or six joints scaled by one factor, the largest that keeps every
   joint of that leg within its limit: the leg moves along the direction of its IK step (the foot
   stays on its path, late) instead of being bent off it. The shared hip yaw-pitch (one motor)
-  is cut to the tighter of the two legs. Arms and head are cut joint by joint.
+  is cut to the tighter of the two legs. Arms and head are cut joint by joint;
+- ``"sagittal"``: the pitch chain of each leg (hip pitch, knee, ankle pitch) scaled by one
+  factor (the foot stays on its path in the sagittal plane), the roll and yaw joints cut on
+  their own (the lateral placement is not delayed by a binding knee).
 
 ``margin`` (0-1] scales the limits (headroom for the servos' own dynamics).
 """
@@ -23,7 +26,7 @@ from zmpwalk.nao import description as nao
 
 __all__ = ["JointRateLimiter", "RATE_LIMIT_MODES"]
 
-RATE_LIMIT_MODES = ("off", "joint", "leg")
+RATE_LIMIT_MODES = ("off", "joint", "leg", "sagittal")
 
 _HYP = (nao.JOINT_INDEX["LHipYawPitch"], nao.JOINT_INDEX["RHipYawPitch"])
 
@@ -63,7 +66,14 @@ class JointRateLimiter:
             return want
         delta = want - self.last
         out_step = np.clip(delta, -self.step, self.step)
-        if self.mode == "leg":
+        if self.mode == "sagittal":
+            ratio = np.abs(delta) / self.step
+            for side in nao.SIDES:
+                idx = nao.LEG_INDEX[side][2:5]
+                worst = float(ratio[idx].max())
+                self.scale[side] = 1.0 if worst <= 1.0 else 1.0 / worst
+                out_step[idx] = self.scale[side] * delta[idx]
+        elif self.mode == "leg":
             ratio = np.abs(delta) / self.step
             for side in nao.SIDES:
                 idx = nao.LEG_INDEX[side]
