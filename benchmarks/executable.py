@@ -15,8 +15,12 @@ run's ``metrics.json`` (``zmp_rmse_m``, ``outcome``):
 Instrumentation wraps ``MujocoNao.command`` and ``WholeBodyIK.solve`` in this process only.
 Writes ``--out`` (JSON, as it goes) and a Markdown table on stdout::
 
-    .venv/bin/python benchmarks/executable.py [--seeds 0 1 2] [--set swing.speed_limited=false]
-        [--only 0.21] [--steps 30] [--out benchmarks/executable.json]
+    .venv/bin/python benchmarks/executable.py [--seeds 0 1 2] [--set engine.rate_limit='"leg"']
+        [--only 0.21] [--steps 30] [--label "leg limit: "] [--append] [--out F] [--table]
+
+(``benchmarks/executable.json`` holds the runs quoted in docs/walking.md, "Executable
+commands"; the ``offset jump`` column is only meaningful with ``engine.rate_limit = "off"``: the
+engine's limiter's lag counts in it otherwise.)
 """
 
 from __future__ import annotations
@@ -161,8 +165,12 @@ def main(argv=None) -> int:
     ap.add_argument("--label", default="", help="prefix of the case names in the output")
     ap.add_argument("--out", default="benchmarks/executable.json")
     ap.add_argument("--append", action="store_true", help="add to --out instead of replacing it")
+    ap.add_argument("--table", action="store_true", help="only print the table of --out")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.table:
+        _table(json.loads(out.read_text()))
+        return 0
     results = json.loads(out.read_text()) if args.append and out.exists() else []
     chosen = [c for c in CASES if not args.only or any(o in c[0] for o in args.only)]
     for name, engine, robot in chosen:

@@ -135,3 +135,30 @@ def test_engine_rate_limit_keeps_the_commanded_leg_rates_within_the_nao_limits()
     rates = np.abs(np.diff(targets, axis=0))[:, legs] / 0.01
     assert np.all(rates <= _LIMIT[legs] * (1 + 1e-9))
     assert rates.max(axis=0)[3] > 0.95 * _LIMIT[legs][3]  # the knee does need its full speed
+
+
+def test_weighted_rate_limit_keeps_the_swing_foot_on_its_xy_path_better_than_joint_cuts():
+    """A knee step of 3x its limit: the weighted fit gives way in height; cutting joint by joint
+    (what the servos do) moves the foot off its path in x as well."""
+    from zmpwalk.nao.posture import crouch_posture
+
+    q0 = crouch_posture(0.26)
+    idx = nao.LEG_INDEX["right"]
+    want = q0.copy()
+    want[idx[3]] += 0.2  # knee flexes
+    want[idx[2]] -= 0.1  # hip pitch: the foot lifts, about in place
+    want[idx[4]] -= 0.1
+    fit = JointRateLimiter("weighted", 0.01, 1.0, q0).limit(want, swing="right")
+    cut = JointRateLimiter("joint", 0.01, 1.0, q0).limit(want)
+    assert np.all(np.abs(fit - q0) <= _LIMIT * 0.01 + 1e-9)
+    goal = kinematics.leg_fk("right", want[idx])[:3, 3]
+    start = kinematics.leg_fk("right", q0[idx])[:3, 3]
+    err_fit = kinematics.leg_fk("right", fit[idx])[:3, 3] - goal
+    err_cut = kinematics.leg_fk("right", cut[idx])[:3, 3] - goal
+    assert np.hypot(*err_fit[:2]) < 0.5 * np.hypot(*err_cut[:2])
+    assert abs(err_fit[2]) < abs(goal[2] - start[2])  # and it still lifts
+    # no limit exceeded: the IK's angles pass unchanged
+    small = q0.copy()
+    small[idx[3]] += 0.02
+    assert np.array_equal(JointRateLimiter("weighted", 0.01, 1.0, q0).limit(small, "right"),
+                          np.clip(small, *np.array([nao.JOINT_LIMITS[n] for n in nao.JOINT_NAMES]).T))

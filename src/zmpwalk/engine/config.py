@@ -75,10 +75,16 @@ class EngineConfig:
         "commands\": the touch-down blend took y RMSE from 17.6 to 10.7 mm at 0.14 m/s)",
     )  # fmt: skip
     rate_limit: str = param(
-        "off", choices=("off", "joint", "leg", "sagittal"),
+        "off", choices=("off", "joint", "leg", "sagittal", "weighted"),
         doc="the engine keeps its joint targets within the NAO's speed limits: off (the servos "
-        "cut what exceeds them), joint by joint, each leg scaled as one, or each leg's pitch "
-        "chain scaled as one (nao/rate_limit.py)",
+        "cut what exceeds them), joint by joint, each leg scaled as one, each leg's pitch "
+        "chain scaled as one, or the swing leg's foot motion fitted by weighted least squares "
+        "within the limits (nao/rate_limit.py)",
+    )  # fmt: skip
+    rate_weights: tuple[float, float, float, float, float, float] = param(
+        (1.0, 1.0, 0.3, 0.04, 0.04, 0.04), ge=0.0, le=100.0,
+        doc="engine.rate_limit = weighted: weights of the swing foot's (x, y, z) [1/m] and "
+        "(roll, pitch, yaw) [1/rad] motion; the smaller gives way first",
     )  # fmt: skip
     rate_margin: float = param(
         1.0, gt=0.0, le=1.0, doc="fraction of the joints' velocity_limit engine.rate_limit allows"

@@ -136,7 +136,7 @@ class WalkEngine:
         self.rate_limiter = None  # joint targets within the servos' speed limits (nao/rate_limit)
         if eng.rate_limit != "off":
             self.rate_limiter = JointRateLimiter(
-                eng.rate_limit, cfg.model.ts, eng.rate_margin, base_posture
+                eng.rate_limit, cfg.model.ts, eng.rate_margin, base_posture, eng.rate_weights
             )
         self.stabilizer = BalanceStabilizer(
             eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
@@ -427,7 +427,7 @@ class WalkEngine:
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         if self.rate_limiter is not None:
-            q_cmd = self.rate_limiter.limit(q_cmd)
+            q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
         robot.step()
