@@ -65,9 +65,12 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     # (measured on the re-anchored plan, seed 0: 15.5 / 19.0 vs 13.4 / 17.3 mm)
     assert off["zmp_rmse_m"]["y"] > 1.05 * on["zmp_rmse_m"]["y"]
     assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
-    # no estimate fed back (feedback_gain 0): the lateral tracking is >= 30 % worse
+    # no estimate fed back (feedback_gain 0): the lateral tracking is worse. Since the swing's
+    # touch-down blend (docs/walking.md, "Executable commands") the open loop tracks closer too:
+    # 8 steps, seed 0: 15.0 vs 12.8 mm (+18 %); 30 steps, seeds 0-2: 16.2 vs 10.7 mm (+51 %,
+    # benchmarks/executable.py --set engine.feedback_gain=0.0)
     assert not blind["fell"]
-    assert blind["zmp_rmse_m"]["y"] > 1.3 * on["zmp_rmse_m"]["y"]
+    assert blind["zmp_rmse_m"]["y"] > 1.1 * on["zmp_rmse_m"]["y"]
 
 
 def test_sideways_push_survived_with_the_balance_layer(tmp_path):
