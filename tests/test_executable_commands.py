@@ -160,5 +160,6 @@ def test_weighted_rate_limit_keeps_the_swing_foot_on_its_xy_path_better_than_joi
     # no limit exceeded: the IK's angles pass unchanged
     small = q0.copy()
     small[idx[3]] += 0.02
-    assert np.array_equal(JointRateLimiter("weighted", 0.01, 1.0, q0).limit(small, "right"),
-                          np.clip(small, *np.array([nao.JOINT_LIMITS[n] for n in nao.JOINT_NAMES]).T))
+    lo, hi = np.array([nao.JOINT_LIMITS[n] for n in nao.JOINT_NAMES]).T
+    passed = JointRateLimiter("weighted", 0.01, 1.0, q0).limit(small, "right")
+    assert np.array_equal(passed, np.clip(small, lo, hi))

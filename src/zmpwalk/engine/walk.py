@@ -19,7 +19,10 @@ Each tick ``k``:
    posture into joint targets realising the planned ZMP plus its capture-point feedback on the
    estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
    add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`,
-   off by default) and command the joints; step the robot.
+   off by default), optionally keep the targets within the servos' speed limits
+   (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
+   frame and the balance layer's per-leg loads change continuously across the changes of
+   support (:mod:`zmpwalk.engine.transitions`).
 
 The engine only wires the packages together; the maths lives in ``model``, ``control``,
 ``estimation``, ``gait`` and ``robot``.
@@ -243,12 +246,13 @@ class WalkEngine:
             self._last_shift = key
             self.planner.correct_step(k, shift, kp=1.0)
 
-    def _balance(
-        self, q, torso, soles, fs_next, support, deviation, frame, progress=None
-    ) -> np.ndarray:
+    def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
         contact = ("left", "right") if fs_next.both_on_ground else (support,)
         loads = (frame.load_left, frame.load_right)
+        progress = None  # balance.load_split = "ramp": the double support's elapsed fraction
+        if self.cfg.balance.load_split == "ramp":
+            progress = double_support_progress(self.plan.phase, fs_next.k)
         return self.balance.apply(
             q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
@@ -418,12 +422,7 @@ class WalkEngine:
         )  # fmt: skip
         q_cmd = sol.q
         if self.balance is not None:
-            progress = None
-            if self.cfg.balance.load_split == "ramp":
-                progress = double_support_progress(self.plan.phase, k_next)
-            q_cmd = self._balance(
-                q_cmd, sol.torso, soles, fs_next, support, deviation, frame, progress
-            )
+            q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         if self.rate_limiter is not None:
