@@ -45,6 +45,8 @@ CASES = [
     ("preview 0.14", {"controller": "preview", "speed": 0.14}, {}),
     ("rough: lmpc-constrained 0.14", {"controller": "lmpc-constrained", "speed": 0.14},
      {"ground": "uneven"}),
+    ("rough: lmpc-constrained 0.21", {"controller": "lmpc-constrained", "speed": 0.21},
+     {"ground": "uneven"}),
 ]  # fmt: skip
 
 LEG_NAMES = [n for s in nao.SIDES for n in nao.LEG_JOINTS[s]]

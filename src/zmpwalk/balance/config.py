@@ -25,10 +25,11 @@ class BalanceConfig:
         "the (pitch, roll) joints of the loaded legs",
     )  # fmt: skip
     load_split: str = param(
-        "ramp", choices=("measured", "ramp"),
+        "measured", choices=("measured", "ramp"),
         doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
         "measured split after touch-down to the planned one at lift-off (no jump at the "
-        "changes of support; docs/walking.md, \"Executable commands\")",
+        "changes of support; ~1 mm closer in y on flat ground, but a fall on rough ground at "
+        "0.21 m/s: docs/walking.md, \"Executable commands\")",
     )  # fmt: skip
     dcm_damping: float = param(
         1.0, gt=0.05, le=5.0,

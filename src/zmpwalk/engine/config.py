@@ -72,7 +72,7 @@ class EngineConfig:
         doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
         "one tick at that end; (0, 0) is the engine before; docs/walking.md, \"Executable "
-        "commands\": the touch-down blend took y RMSE from 17.6 to 10.7 mm at 0.14 m/s)",
+        "commands\": the touch-down blend took y RMSE from 17.6 to 11.9 mm at 0.14 m/s)",
     )  # fmt: skip
     rate_limit: str = param(
         "off", choices=("off", "joint", "leg", "sagittal", "weighted"),
