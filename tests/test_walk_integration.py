@@ -114,6 +114,7 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         data = config_to_mapping(Config())
         data["engine"].update(controller=controller, speed=0.14, steps=10, feedback_gain=0.05)
         data["engine"]["anchor_on_odometry"] = False
+        data["engine"]["swing_frame_blend"] = (0.0, 0.0)  # the swing frame switch of then
         data["balance"]["enabled"] = False
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
