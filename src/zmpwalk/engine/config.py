@@ -67,6 +67,28 @@ class EngineConfig:
     swing_in_measured_torso: bool = param(
         True, doc="place the swing foot relative to the measured torso pose (IMU + support leg)"
     )
+    swing_frame_blend: tuple[float, float] = param(
+        (0.0, 0.2), ge=0.0, le=0.5,
+        doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
+        "to the measured torso after lift-off, and back before touch-down (0: it switches in "
+        "one tick at that end; (0, 0) is the engine before; docs/walking.md, \"Executable "
+        "commands\": the touch-down blend took y RMSE from 17.6 to 11.9 mm at 0.14 m/s)",
+    )  # fmt: skip
+    rate_limit: str = param(
+        "off", choices=("off", "joint", "leg", "sagittal", "weighted"),
+        doc="the engine keeps its joint targets within the NAO's speed limits: off (the servos "
+        "cut what exceeds them), joint by joint, each leg scaled as one, each leg's pitch "
+        "chain scaled as one, or the swing leg's foot motion fitted by weighted least squares "
+        "within the limits (nao/rate_limit.py)",
+    )  # fmt: skip
+    rate_weights: tuple[float, float, float, float, float, float] = param(
+        (1.0, 1.0, 0.3, 0.04, 0.04, 0.04), ge=0.0, le=100.0,
+        doc="engine.rate_limit = weighted: weights of the swing foot's (x, y, z) [1/m] and "
+        "(roll, pitch, yaw) [1/rad] motion; the smaller gives way first",
+    )  # fmt: skip
+    rate_margin: float = param(
+        1.0, gt=0.0, le=1.0, doc="fraction of the joints' velocity_limit engine.rate_limit allows"
+    )
     torso_pitch: float = param(0.0, ge=-0.3, le=0.3, doc="constant torso lean [rad]")
     ik_iterations: int = param(1, ge=1, le=10, doc="torso-placement iterations per tick")
     fall_stop: bool = param(True, doc="end the run at the first tick the robot is fallen")

@@ -19,7 +19,10 @@ Each tick ``k``:
    posture into joint targets realising the planned ZMP plus its capture-point feedback on the
    estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
    add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`,
-   off by default) and command the joints; step the robot.
+   off by default), optionally keep the targets within the servos' speed limits
+   (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
+   frame and the balance layer's per-leg loads change continuously across the changes of
+   support (:mod:`zmpwalk.engine.transitions`).
 
 The engine only wires the packages together; the maths lives in ``model``, ``control``,
 ``estimation``, ``gait`` and ``robot``.
@@ -38,6 +41,7 @@ from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, ste
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
+from zmpwalk.engine.transitions import blend_pose, double_support_progress, swing_frame_weight
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.gait.footsteps import Footstep
@@ -57,6 +61,7 @@ from zmpwalk.nao.odometry import (
     level_to_world_offset,
     relative_pose,
 )
+from zmpwalk.nao.rate_limit import JointRateLimiter
 from zmpwalk.nao.stabilizer import BalanceStabilizer
 from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
@@ -132,6 +137,11 @@ class WalkEngine:
             base_posture, iterations=eng.ik_iterations, torso_pitch=eng.torso_pitch
         )
         self.actuation = ActuationCorrection(eng.actuation_gamma)
+        self.rate_limiter = None  # joint targets within the servos' speed limits (nao/rate_limit)
+        if eng.rate_limit != "off":
+            self.rate_limiter = JointRateLimiter(
+                eng.rate_limit, cfg.model.ts, eng.rate_margin, base_posture, eng.rate_weights
+            )
         self.stabilizer = BalanceStabilizer(
             eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
             support_only=eng.stabilizer_support_only,
@@ -264,9 +274,35 @@ class WalkEngine:
     def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
         contact = ("left", "right") if fs_next.both_on_ground else (support,)
+        loads = (frame.load_left, frame.load_right)
+        progress = None  # balance.load_split = "ramp": the double support's elapsed fraction
+        if self.cfg.balance.load_split == "ramp":
+            progress = double_support_progress(self.plan.phase, fs_next.k)
         return self.balance.apply(
-            q, torso, soles, contact, self.x_cmd, deviation, (frame.load_left, frame.load_right)
+            q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
+
+    def _swing_frame(self, frame, fs, fs_next):
+        """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
+
+        ``engine.swing_frame_blend = (0, 0)``: the measured torso frame from the second tick of
+        the single support on; else ramped in and/or out over the swing
+        (:func:`~zmpwalk.engine.transitions.swing_frame_weight`).
+        """
+        eng = self.cfg.engine
+        if not eng.swing_in_measured_torso or fs_next.both_on_ground:
+            return None, None, None
+        if eng.swing_frame_blend[0] == 0.0:
+            if fs.both_on_ground:
+                return None, None, None
+            if eng.swing_frame_blend[1] == 0.0:
+                return fs_next.swing_side, self._measured_torso(frame, fs.support), None
+        w = swing_frame_weight(fs_next.swing_phase, *eng.swing_frame_blend)
+
+        def blend(commanded, measured):
+            return blend_pose(commanded, measured, w)
+
+        return fs_next.swing_side, self._measured_torso(frame, fs_next.support), blend
 
     # ---------------------------------------------------------------- walking where it is sent
     def _odometry_hook(self, frame, k: int) -> None:
@@ -410,23 +446,18 @@ class WalkEngine:
         if self.repetitive is not None:
             offset = self.repetitive.offset(step_phase(self.plan, k_next))
             com_target[:2] += offset[:, 0]
-        swing, measured_torso = None, None
-        if (
-            self.cfg.engine.swing_in_measured_torso
-            and not fs_next.both_on_ground
-            and not fs.both_on_ground
-        ):
-            swing = fs_next.swing_side
-            measured_torso = self._measured_torso(frame, fs.support)
+        swing, measured_torso, blend = self._swing_frame(frame, fs, fs_next)
         sol = self.ik.solve(
             com_target, t_left, t_right, yaw, support, correct=self._correct(frame),
-            swing=swing, measured_torso=measured_torso,
+            swing=swing, measured_torso=measured_torso, blend=blend,
         )  # fmt: skip
         q_cmd = sol.q
         if self.balance is not None:
             q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.rate_limiter is not None:
+            q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
         robot.step()
