@@ -99,6 +99,11 @@ class RepetitiveConfig:
         (0.5, 0.3), gt=0.0, le=1.0,
         doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",
     )  # fmt: skip
+    leak: float = param(
+        0.1, ge=0.0, lt=1.0,
+        doc="forgetting per update: C <- (1 - leak) C - gain E / H (bounds what non-repeating "
+        "errors, e.g. rough ground, accumulate)",
+    )  # fmt: skip
     model: str = param(
         "mode", choices=("mode", "full"),
         doc="plant model of eq. R3: the [plant] compliance mode alone, or with its fast share "

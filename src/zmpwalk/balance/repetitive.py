@@ -188,16 +188,15 @@ class _Profile:
         self.previous = self.values.copy()
         self.updates = 0
 
-    def update(self, errors: np.ndarray, gain, limit: float, ts: float) -> None:
+    def update(self, errors: np.ndarray, gain, limit: float, ts: float, leak: float = 0.0) -> None:
         """(R2)-(R4) for one step's local errors (n_bins, 2); the signal kept within ``limit``."""
         self.previous = self.values.copy()
         for a, ax in enumerate(_AXES):
             ks = self.ks[ax]
             if ks.size == 0:
                 continue
-            self.coeffs[ax] = (
-                self.coeffs[ax] - gain[a] * coefficients(errors[:, a], ks) * (self.inverse[ax])
-            )
+            step = gain[a] * coefficients(errors[:, a], ks) * self.inverse[ax]
+            self.coeffs[ax] = (1.0 - leak) * self.coeffs[ax] - step
             values = synthesize(self.coeffs[ax], ks, self.n_bins, ts)
             peak = float(np.max(np.abs(values[0])))
             if peak > limit:  # anti-windup: the coefficients shrink with the signal
@@ -288,7 +287,7 @@ class RepetitiveCorrection:
             self.skipped += 1
             return
         errors = np.array([self._errors[b] for b in range(prof.n_bins)])
-        prof.update(errors, self.cfg.gain, self.cfg.limit_m, self.ts)
+        prof.update(errors, self.cfg.gain, self.cfg.limit_m, self.ts, self.cfg.leak)
         self._blend = (prof.n_bins, 0)
 
     def offset(self, ph: StepPhase | None) -> np.ndarray:
