@@ -134,7 +134,7 @@ def test_learning_cancels_a_periodic_error_with_a_model_phase_error():
     """The robot's plant differs from the learner's model (the default ``[plant]`` mode: the
     robot's mode 20 % lower in x, 18 % higher in y, other damping and gain, a 10 ms delay the
     model does not have): the error still falls below 10 % of the first step's in 25 steps."""
-    cfg = RepetitiveConfig(enabled=True)
+    cfg = RepetitiveConfig(enabled=True, leak=0.0)  # pure learning; the leak: below
     model = PlantConfig()  # the defaults: identified on the simulated NAO
     robot = PlantConfig(
         mode_hz=1.4, damping=0.3, dc_gain=1.3, delay_s=0.01, fast_share=0.0,
@@ -144,6 +144,9 @@ def test_learning_cancels_a_periodic_error_with_a_model_phase_error():
     assert rms[-1] < 0.1 * rms[0], rms
     assert rep.updates >= 20 and rep.skipped <= 2
     assert max(rep.amplitude()) <= cfg.limit_m + 1e-12
+    # the default leak (0.1) trades part of that for forgetting: a fixed point, still < 40 %
+    _, leaky = _simulate(RepetitiveConfig(enabled=True), model, robot, 25)
+    assert 0.1 * rms[0] < leaky[-1] < 0.4 * leaky[0] and abs(leaky[-1] - leaky[-2]) < 1e-4
 
 
 def test_a_step_beyond_the_gate_is_not_learned():
