@@ -11,11 +11,14 @@ from zmpwalk.sim.mujoco.disturbances import Push
 pytestmark = pytest.mark.slow
 
 
-def _cfg(engine=None, balance=None) -> Config:
-    data = config_to_mapping(Config())  # realistic sensors, the balance layer on
+def _cfg(engine=None, balance=None, repetitive=False) -> Config:
+    """8 steps at 0.14 m/s, realistic sensors, the balance layer on; the repetitive correction
+    (tests/test_repetitive.py) off unless asked for: these tests are about the layer."""
+    data = config_to_mapping(Config())
     data["engine"].update({"controller": "lmpc-constrained", "speed": 0.14, "steps": 8})
     data["engine"].update(engine or {})
     data["balance"].update(balance or {})
+    data["repetitive"]["enabled"] = repetitive
     return config_from_mapping(data)
 
 
