@@ -26,10 +26,13 @@ def test_straight_walk_of_ten_steps(tmp_path, controller, speed):
     m = run_walk(cfg, tmp_path, progress=False)
     assert not m["fell"]
     assert m["steps_completed"] == 10
-    # nine steps follow the command, the tenth closes the feet
-    planned = 9 * speed * cfg.gait.step_period_s
+    # nine steps follow the command, the first gait.start_ramp_steps of them ramped up (step j:
+    # (j + 1) / (n + 1) of it), the tenth closes the feet
+    n = cfg.gait.start_ramp_steps
+    steps = 9 - sum(1 - (j + 1) / (n + 1) for j in range(n))
+    planned = steps * speed * cfg.gait.step_period_s
     assert m["forward_distance_m"] > 0.85 * planned
-    assert m["mean_speed_mps"] > 0.85 * speed
+    assert m["mean_speed_mps"] > 0.85 * speed * steps / 9
     # tracking in the feet's frame, and the true ZMP stays in the true support polygon
     assert m["zmp_rmse_m"]["x"] < 0.05 and m["zmp_rmse_m"]["y"] < 0.06
     assert m["zmp_outside_support_fraction"] < 0.02
@@ -116,6 +119,8 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         data["engine"]["anchor_on_odometry"] = False
         data["engine"]["swing_frame_blend"] = (0.0, 0.0)  # the swing frame switch of then
         data["balance"]["enabled"] = False
+        data["repetitive"]["enabled"] = False  # neither the learned correction of later
+        data["gait"]["start_ramp_steps"] = 0  # nor the start ramp
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
         assert not m["fell"]
