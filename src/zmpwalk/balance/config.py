@@ -104,6 +104,11 @@ class RepetitiveConfig:
         doc="forgetting per update: C <- (1 - leak) C - gain E / H (bounds what non-repeating "
         "errors, e.g. rough ground, accumulate)",
     )  # fmt: skip
+    consistency: float = param(
+        0.5, ge=0.0, le=10.0,
+        doc="scale of eq. R5's repeatability weight: an update counts 1 / (1 + (m / scale)^2) "
+        "for a relative miss m of the predicted step error (0 = every update in full)",
+    )  # fmt: skip
     model: str = param(
         "mode", choices=("mode", "full"),
         doc="plant model of eq. R3: the [plant] compliance mode alone, or with its fast share "

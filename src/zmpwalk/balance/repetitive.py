@@ -31,7 +31,9 @@ the learned correction of the commanded CoM is updated after every complete step
 
     C_k <- C_k - gain E_k / H(omega_k)                                                (R4)
 
-and applied, each tick, as ``d(b) = sum_k m_k Re(C_k exp(2 pi i k b / N))`` (``m_k = 2``: each
+(R5: the update is weighted by how well the model predicted this step's error,
+:func:`repeatability_weight`) and applied, each tick, as
+``d(b) = sum_k m_k Re(C_k exp(2 pi i k b / N))`` (``m_k = 2``: each
 coefficient stands for its conjugate too), rotated and mirrored back into the world. The
 update converges where the model's phase is within 90 degrees of the robot's; its magnitude only
 sets the speed. The measured ZMP is the FSRs' (delayed by ``estimation.fsr_delay_samples``,
@@ -58,6 +60,7 @@ __all__ = [
     "plant_response",
     "plant_model",
     "coefficients",
+    "repeatability_weight",
     "synthesize",
     "StepPhase",
     "step_phase",
@@ -98,6 +101,18 @@ def plant_model(plant, axis: str, fast: bool = True) -> SecondOrderDelay:
     compliance mode alone (its fast share left out)."""
     share, lag = plant.fast(axis) if fast else (0.0, 0.0)
     return SecondOrderDelay(*plant.axis(axis), fast_share=share, fast_lag_s=lag)
+
+
+def repeatability_weight(error, predicted, scale: float) -> float:
+    """Weight (0, 1] of a step's update (R5): ``1 / (1 + (m / scale)^2)`` with ``m`` the
+    relative miss of the model's prediction of this step's error coefficients,
+    ``|E - E_pred| / max(|E|, 1 mm)``. A repeating error the model predicts keeps the full gain;
+    one that is not the last step's again (rough ground) is learned from little. ``scale`` 0 or
+    no prediction yet: 1."""
+    if predicted is None or scale <= 0.0:
+        return 1.0
+    miss = float(np.linalg.norm(error - predicted)) / max(float(np.linalg.norm(error)), 1e-3)
+    return 1.0 / (1.0 + (miss / scale) ** 2)
 
 
 def coefficients(signal: np.ndarray, ks: np.ndarray) -> np.ndarray:
@@ -186,22 +201,30 @@ class _Profile:
         self.coeffs = {ax: np.zeros(len(self.ks[ax]), complex) for ax in _AXES}
         self.values = np.zeros((3, n_bins, 2))  # (derivative, bin, axis) in the support frame
         self.previous = self.values.copy()
+        self.predicted: dict[str, np.ndarray | None] = {ax: None for ax in _AXES}
+        self.weights = {ax: 1.0 for ax in _AXES}  # the last update's repeatability weights
         self.updates = 0
 
-    def update(self, errors: np.ndarray, gain, limit: float, ts: float, leak: float = 0.0) -> None:
-        """(R2)-(R4) for one step's local errors (n_bins, 2); the signal kept within ``limit``."""
+    def update(self, errors: np.ndarray, cfg: RepetitiveConfig, ts: float) -> None:
+        """(R2)-(R5) for one step's local errors (n_bins, 2); the signal kept within
+        ``cfg.limit_m``."""
         self.previous = self.values.copy()
         for a, ax in enumerate(_AXES):
             ks = self.ks[ax]
             if ks.size == 0:
                 continue
-            step = gain[a] * coefficients(errors[:, a], ks) * self.inverse[ax]
-            self.coeffs[ax] = (1.0 - leak) * self.coeffs[ax] - step
-            values = synthesize(self.coeffs[ax], ks, self.n_bins, ts)
+            e = coefficients(errors[:, a], ks)
+            w = repeatability_weight(e, self.predicted[ax], cfg.consistency)
+            old = self.coeffs[ax]
+            new = (1.0 - cfg.leak) * old - w * cfg.gain[a] * e * self.inverse[ax]
+            values = synthesize(new, ks, self.n_bins, ts)
             peak = float(np.max(np.abs(values[0])))
-            if peak > limit:  # anti-windup: the coefficients shrink with the signal
-                self.coeffs[ax] *= limit / peak
-                values *= limit / peak
+            if peak > cfg.limit_m:  # anti-windup: the coefficients shrink with the signal
+                new = new * (cfg.limit_m / peak)
+                values *= cfg.limit_m / peak
+            self.coeffs[ax] = new
+            self.predicted[ax] = e + (new - old) / self.inverse[ax]  # the model's next error
+            self.weights[ax] = w
             self.values[:, :, a] = values
         self.updates += 1
 
@@ -287,7 +310,7 @@ class RepetitiveCorrection:
             self.skipped += 1
             return
         errors = np.array([self._errors[b] for b in range(prof.n_bins)])
-        prof.update(errors, self.cfg.gain, self.cfg.limit_m, self.ts, self.cfg.leak)
+        prof.update(errors, self.cfg, self.ts)
         self._blend = (prof.n_bins, 0)
 
     def offset(self, ph: StepPhase | None) -> np.ndarray:
