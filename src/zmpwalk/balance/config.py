@@ -75,6 +75,29 @@ class BalanceConfig:
         0.02, ge=0.0, le=0.1,
         doc="capture-point error at touchdown the next foot's ankle absorbs without stepping [m]",
     )  # fmt: skip
+    step_rule: str = param(
+        "touchdown", choices=("touchdown", "grown"),
+        doc="landing correction: 'touchdown' = the capture-point deviation expected at touchdown "
+        "with the ankle at its limit, when it exceeds what the ankle holds by step_excess "
+        "(balance/stepping.py); 'grown' = the deviation grown to touchdown while the CoP "
+        "demand is step_trigger outside the sole (the first design)",
+    )  # fmt: skip
+    push_detection: str = param(
+        "encoder", choices=("encoder", "estimate"),
+        doc="capture-point deviation the touchdown rule uses: the encoder CoM and its two-tick "
+        "velocity (sees a push within a tick) or the estimator's state (60-100 ms late)",
+    )  # fmt: skip
+    step_excess: float = param(
+        0.01, ge=0.0, le=0.3,
+        doc="touchdown rule: step when the capture-point deviation exceeds what the support "
+        "ankle can hold by this much [m]",
+    )  # fmt: skip
+    landing_replan: str = param(
+        "offset", choices=("off", "offset", "estimate"),
+        doc="when a corrected step lands, move the commanded CoM on the corrected axes: by the "
+        "landing correction ('offset': the plan is translated with its footholds) or onto the "
+        "estimate ('estimate': position and velocity), so the plan does not pull the robot back",
+    )  # fmt: skip
     step_freeze: float = param(
         0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
     )

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from zmpwalk.balance import design
+from zmpwalk.balance import design, stepping
 from zmpwalk.balance.config import BalanceConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.whole_body import inverse_pose
@@ -65,13 +65,18 @@ class BalanceLayer:
             max(sole_half[0] - cfg.cop_margin, 0.0),
             max(sole_half[1] - cfg.cop_margin, 0.0),
         )
+        self.encoder_xi = stepping.EncoderCapturePoint(self.omega, ts)
         self.reset()
 
     def reset(self) -> None:
+        self.encoder_xi.reset()
+        self._support = None  # (sole pose 4x4, plan ZMP (2,)) in single support
+        self._landing = (None, np.zeros(2))  # (swing step, its correction) until it lands
         self.xi_error = np.zeros(2)
         self.integral = np.zeros(2)
         self.slow = np.zeros(2)
         self.zmp_demand = np.full(2, math.nan)
+        self.zmp_plan = np.full(2, math.nan)
         self.zmp_full = np.full(2, math.nan)
         self.zmp_target = np.full(2, math.nan)
         self.saturated = False
@@ -91,6 +96,7 @@ class BalanceLayer:
         p = design.cart_table_zmp(x_cmd, self.h_over_g, 1.0)
         feedback = self.gain * xi + self.cfg.dcm_integral * self.integral
         feedback -= self._zmp_gain * design.cart_table_zmp(deviation, self.h_over_g, 1.0)
+        self.zmp_plan = p
         self.zmp_full = p + self.gain * self.xi_error  # what the capture point asks for
         self.zmp_demand = p + self._axis * feedback
         return self.zmp_demand
@@ -131,7 +137,9 @@ class BalanceLayer:
         self.zmp_target = total
         self.saturated = False  # can the support's ankle hold the capture point?
         self.saturated_axes = np.zeros(2, dtype=bool)
+        self._support = None
         if len(contact) == 1:
+            self._support = (soles[contact[0]], self.zmp_plan)
             held = design.clip_to_sole(self.zmp_full, soles[contact[0]], *self.half)
             self.saturated_axes = np.abs(held - self.zmp_full) > self.cfg.step_trigger
             self.saturated = bool(self.saturated_axes.any())
@@ -153,12 +161,37 @@ class BalanceLayer:
             out[idx[_PITCH_ROLL]] -= (scale * tau)[_PITCH_ROLL]
         return out
 
+    def observe(self, com_enc: np.ndarray, x_cmd: np.ndarray, gain: float = 1.0) -> None:
+        """Feed this tick's encoder CoM (2,) [m, world] and commanded CoM state (2, 3): the
+        early capture-point deviation of the step rule (``push_detection = "encoder"``), scaled
+        by ``gain`` (``engine.feedback_gain``: 0 = no sensor reaches the layer)."""
+        self.encoder_xi.update(com_enc, x_cmd)
+        self._encoder_gain = float(gain)
+
+    def _step_deviation(self) -> np.ndarray:
+        if self.cfg.push_detection == "encoder":
+            return getattr(self, "_encoder_gain", 1.0) * self.encoder_xi.deviation
+        return self.xi_error
+
+    def _touchdown_offset(self, time_left: float):
+        """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2)."""
+        if self._support is None:
+            return np.zeros(2), np.zeros(2, dtype=bool)
+        sole, p_plan = self._support
+        e = self._step_deviation()
+        reach = stepping.ankle_reach(p_plan, sole, self.half, e)
+        axes = np.abs(e) > reach + self.cfg.step_excess
+        e_td = stepping.touchdown_deviation(e, reach, self.omega, time_left)
+        return stepping.capture_step(e_td, np.full(2, self.cfg.step_margin)), axes
+
     def step_offset(self, step: int, swing_phase: float, time_left: float) -> np.ndarray | None:
         """Landing correction (2,) [m] of the swinging foot, or ``None`` to keep the landing.
 
-        While the CoP is saturated (the ankles cannot hold the capture point) and before
-        ``step_freeze`` of the swing: the capture-point deviation grown to touchdown less
-        ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`), bounded by
+        Before ``step_freeze`` of the swing. ``step_rule = "touchdown"``: where the capture-point
+        deviation exceeds what the support ankle can hold by ``step_excess``, the deviation
+        expected at touchdown less ``step_margin`` (:mod:`~zmpwalk.balance.stepping`, S1-S2);
+        ``"grown"``: while the CoP is saturated, the deviation grown to touchdown less
+        ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`). Bounded by
         ``step_max``; the largest correction of swing ``step`` is held until it lands.
         """
         if not self.cfg.step_adjustment or swing_phase > self.cfg.step_freeze:
@@ -166,12 +199,37 @@ class BalanceLayer:
         held_step, held = self._held
         if held_step != step:
             held = np.zeros(2)
-        if self.saturated:
+        grown, axes = np.zeros(2), np.zeros(2, dtype=bool)
+        if self.cfg.step_rule == "touchdown":
+            grown, axes = self._touchdown_offset(time_left)
+        elif self.saturated:
             grown = design.capture_step_offset(
                 self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)
             )
-            grown = np.where(self.saturated_axes, grown, 0.0)  # step only where the ankle gave up
-            grown = np.clip(grown, -self.cfg.step_max, self.cfg.step_max)
+            axes = self.saturated_axes  # step only where the ankle gave up
+        if axes.any():
+            grown = np.clip(np.where(axes, grown, 0.0), -self.cfg.step_max, self.cfg.step_max)
             held = np.where(np.abs(grown) > np.abs(held), grown, held)  # never step back
         self._held = (step, held)
+        self._landing = (step, held)
         return held
+
+    def landing_jump(self, both_on_ground: bool, deviation: np.ndarray) -> np.ndarray | None:
+        """At the first double-support tick after a corrected step (``landing_replan``): the
+        jump (2, 3) of the commanded CoM state on the corrected axes, by the correction
+        (``"offset"``: the plan translated with its footholds) or onto the estimate
+        (``"estimate"``: ``deviation`` (2, 3), the scaled ``x_est - x_cmd``, position and
+        velocity), so the plan does not pull the robot back. ``None`` otherwise."""
+        step, held = self._landing
+        if not both_on_ground or step is None:
+            return None
+        self._landing = (None, np.zeros(2))
+        axes = held != 0.0
+        if self.cfg.landing_replan == "off" or not axes.any():
+            return None
+        jump = np.zeros((2, 3))
+        if self.cfg.landing_replan == "offset":
+            jump[axes, 0] = held[axes]
+        else:
+            jump[axes, :2] = np.asarray(deviation, dtype=float)[axes, :2]
+        return jump

@@ -351,6 +351,8 @@ class WalkEngine:
             com_enc = com_level + off
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
+        if self.balance is not None:  # the early capture point of the step adjustment
+            self.balance.observe(com_enc, self.x_cmd, self._kappa)
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -369,6 +371,11 @@ class WalkEngine:
         self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
         # deviation the balance layer acts on: the estimate for the commanded (next) state
         deviation = self._kappa * (self.estimator.state - self.x_cmd)
+        if self.balance is not None:  # a corrected step landed: the plan absorbs the push
+            jump = self.balance.landing_jump(fs.both_on_ground, deviation)
+            if jump is not None:
+                self.x_cmd = self.x_cmd + jump
+                deviation = deviation - jump
         # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
         if not fs.both_on_ground:
             self._correct_step(k, fs, window)

@@ -119,6 +119,22 @@ def partial_anchor(planned: Footstep, measured: Footstep, cfg: GaitConfig) -> Fo
     )  # fmt: skip
 
 
+def _moved_after(later: Sequence[Step], j: int, dx: float, dy: float) -> list[Step]:
+    """The steps after step ``j`` following its landing moved by (dx, dy), as
+    :meth:`~zmpwalk.gait.plan.WalkPlan.shifted` moves them: their supports and targets, and the
+    swing starts from step ``j + 2`` on (step ``j + 1`` swings the foot that supported ``j``)."""
+
+    def move(f: Footstep) -> Footstep:
+        return Footstep._unchecked(f.x + dx, f.y + dy, f.theta, f.side)
+
+    return [
+        Step(st.index, st.swing_side, move(st.support),
+             move(st.start) if st.index > j + 1 else st.start, move(st.target), st.command,
+             st.ss_begin, st.ss_end, st.clipped)  # fmt: skip
+        for st in later
+    ]
+
+
 class _NominalPlanner(FootstepPlanner):
     """The nominal plan: its steps are rebuilt on every change, its sampled
     :class:`WalkPlan` only when asked for (the walk itself runs on the anchored plan)."""
@@ -180,12 +196,14 @@ class SteeredPlanner(FootstepPlanner):
 
     def _rebuild(self, kept: Sequence[Step], support: Footstep) -> None:
         steps = anchored_steps(self.nominal_planner._steps, kept, support, self.cfg, self.start)
-        for j, (ex, ey, kp) in self._corrections.items():
+        for j, (ex, ey, kp) in sorted(self._corrections.items()):
             if j >= len(kept) and j < len(steps):
                 st = steps[j]
                 target = _correct_step(st.target, (ex, ey), kp, st.support, self.cfg)
                 steps[j] = Step(st.index, st.swing_side, st.support, st.start, target, st.command,
                                 st.ss_begin, st.ss_end, st.clipped)  # fmt: skip
+                steps[j + 1 :] = _moved_after(steps[j + 1 :], j, target.x - st.target.x,
+                                              target.y - st.target.y)  # fmt: skip
         self._steps = steps
         self._commands = list(self.nominal_planner._commands)
         self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
