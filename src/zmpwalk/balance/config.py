@@ -87,17 +87,27 @@ class BalanceConfig:
         doc="capture-point deviation the touchdown rule uses: the encoder CoM and its two-tick "
         "velocity (sees a push within a tick) or the estimator's state (60-100 ms late)",
     )  # fmt: skip
-    step_excess: float = param(
-        0.01, ge=0.0, le=0.3,
+    step_excess: tuple[float, float] = param(
+        (0.02, 0.02), ge=0.0, le=0.3,
         doc="touchdown rule: step when the capture-point deviation exceeds what the support "
-        "ankle can hold by this much [m]",
+        "ankle can hold by this much (x, y) [m] (rough ground reaches ~14 mm in y on its own)",
+    )  # fmt: skip
+    step_reach: tuple[float, float] = param(
+        (0.5, 1.0), ge=0.0, le=1.0,
+        doc="touchdown rule: the share (x, y) of the sole's CoP travel the support ankle is "
+        "trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls at its edge)",
     )  # fmt: skip
     landing_replan: str = param(
-        "offset", choices=("off", "offset", "estimate"),
+        "off", choices=("off", "offset", "estimate"),
         doc="when a corrected step lands, move the commanded CoM on the corrected axes: by the "
         "landing correction ('offset': the plan is translated with its footholds) or onto the "
         "estimate ('estimate': position and velocity), so the plan does not pull the robot back",
     )  # fmt: skip
+    landing_ramp_s: float = param(
+        0.1, ge=0.0, le=1.0,
+        doc="the landing replan's move of the commanded CoM is spread over this time [s] "
+        "(first order: this is its time constant)",
+    )
     step_freeze: float = param(
         0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
     )

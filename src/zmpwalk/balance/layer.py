@@ -72,6 +72,7 @@ class BalanceLayer:
         self.encoder_xi.reset()
         self._support = None  # (sole pose 4x4, plan ZMP (2,)) in single support
         self._landing = (None, np.zeros(2))  # (swing step, its correction) until it lands
+        self.applied = np.zeros(2)  # the landing correction the plan took (set by the engine)
         self.xi_error = np.zeros(2)
         self.integral = np.zeros(2)
         self.slow = np.zeros(2)
@@ -179,8 +180,8 @@ class BalanceLayer:
             return np.zeros(2), np.zeros(2, dtype=bool)
         sole, p_plan = self._support
         e = self._step_deviation()
-        reach = stepping.ankle_reach(p_plan, sole, self.half, e)
-        axes = np.abs(e) > reach + self.cfg.step_excess
+        reach = np.asarray(self.cfg.step_reach) * stepping.ankle_reach(p_plan, sole, self.half, e)
+        axes = np.abs(e) > reach + np.asarray(self.cfg.step_excess)
         e_td = stepping.touchdown_deviation(e, reach, self.omega, time_left)
         return stepping.capture_step(e_td, np.full(2, self.cfg.step_margin)), axes
 
@@ -214,6 +215,23 @@ class BalanceLayer:
         self._landing = (step, held)
         return held
 
+    def landing_ramp(self, both_on_ground: bool, deviation: np.ndarray) -> np.ndarray | None:
+        """This tick's share (2, 3) of the landing jump (:meth:`landing_jump`), spread over
+        ``landing_ramp_s`` (a jump of the commanded CoM is a step of the joint targets)."""
+        jump = self.landing_jump(both_on_ground, deviation)
+        if jump is not None:
+            self._ramp_left = jump
+        left = getattr(self, "_ramp_left", None)
+        if left is None:
+            return None
+        n = max(int(round(self.cfg.landing_ramp_s / self.ts)), 1)
+        share = left / n if n > 1 else left
+        self._ramp_left = left - share
+        self._ramp_ticks = getattr(self, "_ramp_ticks", 0) + 1
+        if np.abs(self._ramp_left).max() < 1e-5:
+            self._ramp_left = None
+        return share
+
     def landing_jump(self, both_on_ground: bool, deviation: np.ndarray) -> np.ndarray | None:
         """At the first double-support tick after a corrected step (``landing_replan``): the
         jump (2, 3) of the commanded CoM state on the corrected axes, by the correction
@@ -225,11 +243,12 @@ class BalanceLayer:
             return None
         self._landing = (None, np.zeros(2))
         axes = held != 0.0
+        applied, self.applied = self.applied, np.zeros(2)
         if self.cfg.landing_replan == "off" or not axes.any():
             return None
         jump = np.zeros((2, 3))
-        if self.cfg.landing_replan == "offset":
-            jump[axes, 0] = held[axes]
+        if self.cfg.landing_replan == "offset":  # by what the step limits let through
+            jump[axes, 0] = applied[axes]
         else:
             jump[axes, :2] = np.asarray(deviation, dtype=float)[axes, :2]
         return jump

@@ -163,6 +163,7 @@ class WalkEngine:
         self._command_from_controlled = cfg.engine.command_from == "controlled"
         self.balance = None
         self._last_shift = None
+        self._uncorrected = (None, None)  # (step, its target before any correction)
         self._kappa_plan = self._kappa
         if cfg.balance.enabled:
             self.balance = BalanceLayer(
@@ -233,8 +234,13 @@ class WalkEngine:
             shift += offset
         key = (fs.step_index, float(shift[0]), float(shift[1]))
         if key != self._last_shift:  # unchanged: the plan already has it
+            if self._last_shift is None or self._last_shift[0] != fs.step_index:
+                self._uncorrected = (fs.step_index, self.plan.steps[fs.step_index].target)
             self._last_shift = key
-            self.planner.correct_step(k, shift, kp=1.0)
+            target = self.planner.correct_step(k, shift, kp=1.0)
+            if self.balance is not None and target is not None:  # what the limits let through
+                first = self._uncorrected[1]
+                self.balance.applied = np.array([target.x - first.x, target.y - first.y])
 
     def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
@@ -372,7 +378,7 @@ class WalkEngine:
         # deviation the balance layer acts on: the estimate for the commanded (next) state
         deviation = self._kappa * (self.estimator.state - self.x_cmd)
         if self.balance is not None:  # a corrected step landed: the plan absorbs the push
-            jump = self.balance.landing_jump(fs.both_on_ground, deviation)
+            jump = self.balance.landing_ramp(fs.both_on_ground, deviation)
             if jump is not None:
                 self.x_cmd = self.x_cmd + jump
                 deviation = deviation - jump
