@@ -97,6 +97,11 @@ class BalanceConfig:
         doc="touchdown rule: the share (x, y) of the sole's CoP travel the support ankle is "
         "trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls at its edge)",
     )  # fmt: skip
+    step_inward: bool = param(
+        False,
+        doc="touchdown rule: the landing correction may move the swing foot towards the "
+        "support foot (off: only the outward and sagittal parts are stepped)",
+    )
     landing_replan: str = param(
         "off", choices=("off", "offset", "estimate"),
         doc="when a corrected step lands, move the commanded CoM on the corrected axes: by the "

@@ -140,7 +140,7 @@ class BalanceLayer:
         self.saturated_axes = np.zeros(2, dtype=bool)
         self._support = None
         if len(contact) == 1:
-            self._support = (soles[contact[0]], self.zmp_plan)
+            self._support = (soles[contact[0]], self.zmp_plan, contact[0])
             held = design.clip_to_sole(self.zmp_full, soles[contact[0]], *self.half)
             self.saturated_axes = np.abs(held - self.zmp_full) > self.cfg.step_trigger
             self.saturated = bool(self.saturated_axes.any())
@@ -178,12 +178,18 @@ class BalanceLayer:
         """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2)."""
         if self._support is None:
             return np.zeros(2), np.zeros(2, dtype=bool)
-        sole, p_plan = self._support
+        sole, p_plan, side = self._support
         e = self._step_deviation()
         reach = np.asarray(self.cfg.step_reach) * stepping.ankle_reach(p_plan, sole, self.half, e)
         axes = np.abs(e) > reach + np.asarray(self.cfg.step_excess)
         e_td = stepping.touchdown_deviation(e, reach, self.omega, time_left)
-        return stepping.capture_step(e_td, np.full(2, self.cfg.step_margin)), axes
+        offset = stepping.capture_step(e_td, np.full(2, self.cfg.step_margin))
+        if not self.cfg.step_inward:  # the swing foot is not moved towards the support foot
+            inward = sole[:2, 1] * (1.0 if side == "left" else -1.0)
+            along = float(offset @ inward)
+            if along > 0.0:
+                offset = offset - along * inward
+        return offset, axes
 
     def step_offset(self, step: int, swing_phase: float, time_left: float) -> np.ndarray | None:
         """Landing correction (2,) [m] of the swinging foot, or ``None`` to keep the landing.

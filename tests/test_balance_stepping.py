@@ -1,0 +1,78 @@
+"""Push-recovery stepping (balance/stepping.py) and the anchored plan after a corrected step."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from zmpwalk.balance import stepping
+from zmpwalk.config import Config
+from zmpwalk.gait.anchoring import SteeredPlanner
+from zmpwalk.gait.footsteps import Footstep
+
+
+def _sole(x=0.0, y=0.0, yaw=0.0):
+    c, s = math.cos(yaw), math.sin(yaw)
+    m = np.eye(4)
+    m[:2, :2] = [[c, -s], [s, c]]
+    m[:2, 3] = [x, y]
+    return m
+
+
+def test_touchdown_deviation_integrates_the_capture_point_with_the_cop_at_its_limit():
+    """(S1) against a direct integration of e_dot = omega (e - dp), dp held at the limit."""
+    omega, reach, e0, t_end = 6.14, np.array([0.03, 0.02]), np.array([0.05, -0.035]), 0.25
+    e, dt = e0.copy(), 1e-5
+    for _ in range(int(round(t_end / dt))):
+        e += dt * omega * (e - np.sign(e) * reach)
+    got = stepping.touchdown_deviation(e0, reach, omega, t_end)
+    assert got == pytest.approx(e, rel=1e-3)
+    # inside what the ankle holds the deviation is not grown
+    held = stepping.touchdown_deviation(np.array([0.01, -0.01]), reach, omega, t_end)
+    assert held == pytest.approx([0.01, -0.01])
+
+
+def test_capture_step_leaves_the_next_ankle_its_share():
+    out = stepping.capture_step(np.array([0.10, -0.05]), np.array([0.02, 0.02]))
+    assert out == pytest.approx([0.08, -0.03])
+    assert stepping.capture_step(np.array([0.01, -0.01]), np.full(2, 0.02)) == pytest.approx(0)
+
+
+def test_ankle_reach_is_the_distance_to_the_sole_edge_per_axis():
+    half = (0.068, 0.034)
+    reach = stepping.ankle_reach(np.array([0.01, 0.0]), _sole(), half, np.array([1.0, -1.0]))
+    assert reach == pytest.approx([0.058, 0.034])
+    # a turned sole (90 deg): world x runs along the sole's width
+    reach = stepping.ankle_reach(np.zeros(2), _sole(yaw=math.pi / 2), half, np.array([1.0, 1.0]))
+    assert reach == pytest.approx([0.034, 0.068])
+
+
+def test_encoder_capture_point_sees_a_velocity_change_within_two_ticks():
+    ts, omega = 0.01, 6.14
+    est = stepping.EncoderCapturePoint(omega, ts)
+    x_cmd = np.zeros((2, 3))
+    for k in range(5):  # standing still, then moving at 0.3 m/s in x
+        c = np.array([0.0 if k < 3 else 0.3 * ts * (k - 2), 0.0])
+        e = est.update(c, x_cmd)
+    # two ticks at 0.3 m/s: the position 6 mm, the two-tick velocity 0.3 m/s
+    assert e == pytest.approx([0.006 + 0.3 / omega, 0.0])
+
+
+def test_a_corrected_step_moves_the_next_support_on_an_anchored_plan():
+    """After the plan was anchored on a measured (slightly turned) support foot, a landing
+    correction rebuilds the steps; the next step must stand where the corrected foot lands
+    (it used to stand on the uncorrected target, and the measured landing was then rejected)."""
+    cfg = Config()
+    gait = dataclasses.replace(cfg.gait, step_correction_max=0.09)
+    planner = SteeredPlanner(gait, 10, (0.14, 0.0, 0.0), ts=cfg.model.ts)
+    st = planner.plan.steps[4]
+    sup = st.support
+    planner.anchor(st.ss_begin, Footstep(sup.x + 0.003, sup.y, sup.theta + 0.015, sup.side))
+    before = planner.plan.steps[4].target
+    planner.correct_step((st.ss_begin + st.ss_end) // 2, (0.02, 0.01), kp=1.0)
+    target = planner.plan.steps[4].target
+    assert target.x == pytest.approx(before.x + 0.02, abs=2e-3)
+    nxt = planner.plan.steps[5]
+    assert (nxt.support.x, nxt.support.y) == pytest.approx((target.x, target.y), abs=1e-9)
+    assert nxt.target.x - nxt.support.x == pytest.approx(before.x - sup.x, abs=0.01)
