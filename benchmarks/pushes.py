@@ -9,7 +9,10 @@ table of the largest impulse survived (``<x`` = fell at every impulse tried, the
 ``x``). About 1 minute per controller and direction on 2 cores::
 
     .venv/bin/python benchmarks/pushes.py [--controllers preview lmpc-constrained]
-        [--feedback-gain 0] [--no-balance] [--directions forward left]
+        [--feedback-gain 0] [--no-balance] [--directions forward left] [--config F.toml]
+
+``--config`` starts from a TOML file's configuration (as ``zmpwalk walk --config``; the
+controller, speed and steps are still set here) to measure a variant.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from zmpwalk.config import Config, config_from_mapping, config_to_mapping
+from zmpwalk.config import Config, config_from_mapping, config_to_mapping, load_config
 from zmpwalk.engine.run import run_walk
 from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.sim.mujoco.disturbances import Push
@@ -63,11 +66,12 @@ def main(argv=None) -> int:
         help="the previous default for comparison: no balance layer, feedback_gain 0.05",
     )
     ap.add_argument("--step", type=float, default=0.5, help="impulse increment [N s]")
+    ap.add_argument("--config", default=None, help="TOML configuration to start from")
     ap.add_argument("--out", default="benchmarks/pushes.json")
     args = ap.parse_args(argv)
     results = []
     for controller in args.controllers:
-        data = config_to_mapping(Config())
+        data = config_to_mapping(load_config(args.config) if args.config else Config())
         data["engine"].update(controller=controller, speed=0.14, steps=10)
         if args.no_balance:
             data["balance"]["enabled"] = False

@@ -12,9 +12,10 @@ controller's plan, integrated by the engine) and the estimated deviation ``d = x
    will cause, ``q_des - J^T f / kp`` (eqs. B4-B5), for the five pitch/roll joints of each
    loaded leg (the shared hip yaw-pitch is left alone).
 
-:meth:`step_offset` gives the swinging foot's landing correction when the CoP had to be clipped
-(the ankles cannot hold the capture point): the capture point's deviation grown to touchdown,
-less what the next support can absorb.
+:meth:`step_offset` gives the swinging foot's landing correction when the ankle cannot hold
+the capture point: by default (``step_rule = "touchdown"``) on the encoder capture point
+(:meth:`observe`), the deviation expected at touchdown with the CoP at the sole edge, less what
+the next support can absorb (:mod:`zmpwalk.balance.stepping`, S1-S2).
 """
 
 from __future__ import annotations
@@ -70,8 +71,11 @@ class BalanceLayer:
 
     def reset(self) -> None:
         self.encoder_xi.reset()
-        self._support = None  # (sole pose 4x4, plan ZMP (2,)) in single support
+        self._support = None  # (sole pose 4x4, plan ZMP (2,), side) in single support
+        self._encoder_gain = 1.0
         self._landing = (None, np.zeros(2))  # (swing step, its correction) until it lands
+        self._ramp_left = None  # the part of a landing replan still to apply (2, 3)
+        self._recovering = 0  # ticks left of a push recovery (the touchdown rule stepped)
         self.applied = np.zeros(2)  # the landing correction the plan took (set by the engine)
         self.xi_error = np.zeros(2)
         self.integral = np.zeros(2)
@@ -168,10 +172,16 @@ class BalanceLayer:
         by ``gain`` (``engine.feedback_gain``: 0 = no sensor reaches the layer)."""
         self.encoder_xi.update(com_enc, x_cmd)
         self._encoder_gain = float(gain)
+        self._recovering = max(self._recovering - 1, 0)
+
+    @property
+    def recovering(self) -> bool:
+        """Whether a push is being recovered: the step rule stepped within ``push_hold_s``."""
+        return self._recovering > 0
 
     def _step_deviation(self) -> np.ndarray:
         if self.cfg.push_detection == "encoder":
-            return getattr(self, "_encoder_gain", 1.0) * self.encoder_xi.deviation
+            return self._encoder_gain * self.encoder_xi.deviation
         return self.xi_error
 
     def _touchdown_offset(self, time_left: float):
@@ -215,6 +225,7 @@ class BalanceLayer:
             )
             axes = self.saturated_axes  # step only where the ankle gave up
         if axes.any():
+            self._recovering = int(round(self.cfg.push_hold_s / self.ts))
             grown = np.clip(np.where(axes, grown, 0.0), -self.cfg.step_max, self.cfg.step_max)
             held = np.where(np.abs(grown) > np.abs(held), grown, held)  # never step back
         self._held = (step, held)
@@ -223,17 +234,17 @@ class BalanceLayer:
 
     def landing_ramp(self, both_on_ground: bool, deviation: np.ndarray) -> np.ndarray | None:
         """This tick's share (2, 3) of the landing jump (:meth:`landing_jump`), spread over
-        ``landing_ramp_s`` (a jump of the commanded CoM is a step of the joint targets)."""
+        ``landing_ramp_s`` (a jump of the commanded CoM is a step of the joint targets), or
+        ``None``."""
         jump = self.landing_jump(both_on_ground, deviation)
         if jump is not None:
             self._ramp_left = jump
-        left = getattr(self, "_ramp_left", None)
+        left = self._ramp_left
         if left is None:
             return None
         n = max(int(round(self.cfg.landing_ramp_s / self.ts)), 1)
-        share = left / n if n > 1 else left
+        share = left / n  # first order: the same share of what is left each tick
         self._ramp_left = left - share
-        self._ramp_ticks = getattr(self, "_ramp_ticks", 0) + 1
         if np.abs(self._ramp_left).max() < 1e-5:
             self._ramp_left = None
         return share

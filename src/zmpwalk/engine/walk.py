@@ -242,6 +242,17 @@ class WalkEngine:
                 first = self._uncorrected[1]
                 self.balance.applied = np.array([target.x - first.x, target.y - first.y])
 
+    def _landing_replan(self, fs, deviation: np.ndarray) -> np.ndarray:
+        """A corrected step landed (``balance.landing_replan``): move the commanded state by the
+        layer's ramp; returns the deviation from the moved state."""
+        if self.balance is None:
+            return deviation
+        jump = self.balance.landing_ramp(fs.both_on_ground, deviation)
+        if jump is None:
+            return deviation
+        self.x_cmd = self.x_cmd + jump
+        return deviation - jump
+
     def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
         """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
         contact = ("left", "right") if fs_next.both_on_ground else (support,)
@@ -365,7 +376,10 @@ class WalkEngine:
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
         x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
-        u = self.controller.step(x_ctrl, window, zmp_est - zref)
+        zmp_error = zmp_est - zref
+        if self.balance is not None and self.balance.recovering:  # balance.push_hold_s
+            zmp_error = np.zeros(2)
+        u = self.controller.step(x_ctrl, window, zmp_error)
         controller_us = (time.perf_counter() - t0) * 1e6
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(
@@ -376,12 +390,7 @@ class WalkEngine:
         x_from = x_ctrl if self._command_from_controlled else self.x_cmd
         self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
         # deviation the balance layer acts on: the estimate for the commanded (next) state
-        deviation = self._kappa * (self.estimator.state - self.x_cmd)
-        if self.balance is not None:  # a corrected step landed: the plan absorbs the push
-            jump = self.balance.landing_ramp(fs.both_on_ground, deviation)
-            if jump is not None:
-                self.x_cmd = self.x_cmd + jump
-                deviation = deviation - jump
+        deviation = self._landing_replan(fs, self._kappa * (self.estimator.state - self.x_cmd))
         # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
         if not fs.both_on_ground:
             self._correct_step(k, fs, window)
