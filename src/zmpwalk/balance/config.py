@@ -105,7 +105,7 @@ class BalanceConfig:
         "support foot (off: only the outward and sagittal parts are stepped)",
     )
     push_hold_s: float = param(
-        0.6, ge=0.0, le=5.0,
+        0.0, ge=0.0, le=5.0,
         doc="after the step rule stepped, the predictive controller gets no sensed ZMP error for "
         "this long [s] (preview's inverse system would shift the ZMP against the ankle that "
         "resists the push; 0 = off)",
