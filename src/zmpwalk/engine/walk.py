@@ -249,6 +249,15 @@ class WalkEngine:
                 first = self._uncorrected[1]
                 self.balance.applied = np.array([target.x - first.x, target.y - first.y])
 
+    def _observe(self, com_enc: np.ndarray, zmp_error: np.ndarray) -> np.ndarray:
+        """Feed the balance layer the encoder CoM (its early capture point, the step rule);
+        returns the sensed ZMP error for the controller (zero while the layer recovers a push
+        and ``balance.push_hold_s`` > 0)."""
+        if self.balance is None:
+            return zmp_error
+        self.balance.observe(com_enc, self.x_cmd, self._kappa)
+        return np.zeros(2) if self.balance.recovering else zmp_error
+
     def _landing_replan(self, fs, deviation: np.ndarray) -> np.ndarray:
         """A corrected step landed (``balance.landing_replan``): move the commanded state by the
         layer's ramp; returns the deviation from the moved state."""
@@ -393,18 +402,13 @@ class WalkEngine:
             com_enc = com_level + off
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
-        if self.balance is not None:  # the early capture point of the step adjustment
-            self.balance.observe(com_enc, self.x_cmd, self._kappa)
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
         x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
-        zmp_error = zmp_est - zref
-        if self.balance is not None and self.balance.recovering:  # balance.push_hold_s
-            zmp_error = np.zeros(2)
-        u = self.controller.step(x_ctrl, window, zmp_error)
+        u = self.controller.step(x_ctrl, window, self._observe(com_enc, zmp_est - zref))
         controller_us = (time.perf_counter() - t0) * 1e6
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(
