@@ -25,6 +25,13 @@ class BalanceConfig:
         doc="fraction of the planned joint load pre-compensated (q_des - J^T f / kp, eq. B5) on "
         "the (pitch, roll) joints of the loaded legs",
     )  # fmt: skip
+    load_split: str = param(
+        "measured", choices=("measured", "ramp"),
+        doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
+        "measured split after touch-down to the planned one at lift-off (no jump at the "
+        "changes of support; ~1 mm closer in y on flat ground, but a fall on rough ground at "
+        "0.21 m/s: docs/walking.md, \"Executable commands\")",
+    )  # fmt: skip
     dcm_damping: float = param(
         1.0, gt=0.05, le=5.0,
         doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",
@@ -136,6 +143,16 @@ class RepetitiveConfig:
     gain: tuple[float, float] = param(
         (0.5, 0.3), gt=0.0, le=1.0,
         doc="learning gain (x, y) of eq. R4 per step (1: one-step model inverse)",
+    )  # fmt: skip
+    leak: float = param(
+        0.1, ge=0.0, lt=1.0,
+        doc="forgetting per update: C <- (1 - leak) C - gain E / H (bounds what non-repeating "
+        "errors, e.g. rough ground, accumulate)",
+    )  # fmt: skip
+    model: str = param(
+        "mode", choices=("mode", "full"),
+        doc="plant model of eq. R3: the [plant] compliance mode alone, or with its fast share "
+        "(the full eq. P1; its phase above ~5 Hz made the walks' 11 Hz harmonic diverge)",
     )  # fmt: skip
     max_hz: float = param(
         12.0, gt=0.0, le=50.0,
