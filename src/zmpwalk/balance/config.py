@@ -83,6 +83,51 @@ class BalanceConfig:
         0.02, ge=0.0, le=0.1,
         doc="capture-point error at touchdown the next foot's ankle absorbs without stepping [m]",
     )  # fmt: skip
+    step_rule: str = param(
+        "touchdown", choices=("touchdown", "grown"),
+        doc="landing correction: 'touchdown' = the capture-point deviation expected at touchdown "
+        "with the ankle at its limit, when it exceeds what the ankle holds by step_excess "
+        "(balance/stepping.py); 'grown' = the deviation grown to touchdown while the CoP "
+        "demand is step_trigger outside the sole (the first design)",
+    )  # fmt: skip
+    push_detection: str = param(
+        "encoder", choices=("encoder", "estimate"),
+        doc="capture-point deviation the touchdown rule uses: the encoder CoM and its two-tick "
+        "velocity (sees a push within a tick) or the estimator's state (60-100 ms late)",
+    )  # fmt: skip
+    step_excess: tuple[float, float] = param(
+        (0.025, 0.02), ge=0.0, le=0.3,
+        doc="touchdown rule: step when the capture-point deviation exceeds what the support "
+        "ankle can hold by this much (x, y) [m] (30-step walks on rough ground reach up to "
+        "21 mm in x and 14 mm in y on their own)",
+    )  # fmt: skip
+    step_reach: tuple[float, float] = param(
+        (0.5, 1.0), ge=0.0, le=1.0,
+        doc="touchdown rule: the share (x, y) of the sole's CoP travel the support ankle is "
+        "trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls at its edge)",
+    )  # fmt: skip
+    step_inward: bool = param(
+        False,
+        doc="touchdown rule: the landing correction may move the swing foot towards the "
+        "support foot (off: only the outward and sagittal parts are stepped)",
+    )
+    push_hold_s: float = param(
+        0.0, ge=0.0, le=5.0,
+        doc="after the step rule stepped, the predictive controller gets no sensed ZMP error for "
+        "this long [s] (preview's inverse system would shift the ZMP against the ankle that "
+        "resists the push; 0 = off)",
+    )
+    landing_replan: str = param(
+        "off", choices=("off", "offset", "estimate"),
+        doc="when a corrected step lands, move the commanded CoM on the corrected axes: by the "
+        "landing correction ('offset': the plan is translated with its footholds) or onto the "
+        "estimate ('estimate': position and velocity), so the plan does not pull the robot back",
+    )  # fmt: skip
+    landing_ramp_s: float = param(
+        0.1, ge=0.0, le=1.0,
+        doc="the landing replan's move of the commanded CoM is spread over this time [s] "
+        "(first order: this is its time constant)",
+    )
     step_freeze: float = param(
         0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
     )

@@ -174,6 +174,7 @@ class WalkEngine:
         self._command_from_controlled = cfg.engine.command_from == "controlled"
         self.balance = None
         self._last_shift = None
+        self._uncorrected = (None, None)  # (step, its target before any correction)
         self._kappa_plan = self._kappa
         if cfg.balance.enabled:
             self.balance = BalanceLayer(
@@ -250,8 +251,33 @@ class WalkEngine:
             shift += offset
         key = (fs.step_index, float(shift[0]), float(shift[1]))
         if key != self._last_shift:  # unchanged: the plan already has it
+            if self._last_shift is None or self._last_shift[0] != fs.step_index:
+                self._uncorrected = (fs.step_index, self.plan.steps[fs.step_index].target)
             self._last_shift = key
-            self.planner.correct_step(k, shift, kp=1.0)
+            target = self.planner.correct_step(k, shift, kp=1.0)
+            if self.balance is not None and target is not None:  # what the limits let through
+                first = self._uncorrected[1]
+                self.balance.applied = np.array([target.x - first.x, target.y - first.y])
+
+    def _observe(self, com_enc: np.ndarray, zmp_error: np.ndarray) -> np.ndarray:
+        """Feed the balance layer the encoder CoM (its early capture point, the step rule);
+        returns the sensed ZMP error for the controller (zero while the layer recovers a push
+        and ``balance.push_hold_s`` > 0)."""
+        if self.balance is None:
+            return zmp_error
+        self.balance.observe(com_enc, self.x_cmd, self._kappa)
+        return np.zeros(2) if self.balance.recovering else zmp_error
+
+    def _landing_replan(self, fs, deviation: np.ndarray) -> np.ndarray:
+        """A corrected step landed (``balance.landing_replan``): move the commanded state by the
+        layer's ramp; returns the deviation from the moved state."""
+        if self.balance is None:
+            return deviation
+        jump = self.balance.landing_ramp(fs.both_on_ground, deviation)
+        if jump is None:
+            return deviation
+        self.x_cmd = self.x_cmd + jump
+        return deviation - jump
 
     def _learn_repetitive(self, k: int, zref: np.ndarray, frame) -> None:
         """Feed the repetitive correction: this tick's reference, and the FSR ZMP of this tick
@@ -418,7 +444,7 @@ class WalkEngine:
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
         x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
-        u = self.controller.step(x_ctrl, window, zmp_est - zref)
+        u = self.controller.step(x_ctrl, window, self._observe(com_enc, zmp_est - zref))
         controller_us = (time.perf_counter() - t0) * 1e6
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(
@@ -431,7 +457,7 @@ class WalkEngine:
         x_from = x_ctrl if self._command_from_controlled else self.x_cmd
         self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
         # deviation the balance layer acts on: the estimate for the commanded (next) state
-        deviation = self._kappa * (self.estimator.state - self.x_cmd)
+        deviation = self._landing_replan(fs, self._kappa * (self.estimator.state - self.x_cmd))
         # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
         if not fs.both_on_ground:
             self._correct_step(k, fs, window)
