@@ -1,5 +1,5 @@
 """Repetitive ZMP correction: learn, step by step, the commanded-CoM offset that cancels the
-walk's repeatable ZMP error (equations R1-R4; docs/walking.md, "Repetitive correction").
+walk's repeatable ZMP error (equations R1-R5; docs/walking.md, "Repetitive correction").
 
 On the compliant robot most of the ZMP tracking error repeats from step to step: it is the
 robot's own response to the planned motion (the compliance mode, the swing leg), the same in
@@ -29,10 +29,10 @@ its compliance mode alone (``a = 0``, ``[repetitive] model``: what was measured 
 
 the learned correction of the commanded CoM is updated after every complete step as
 
-    C_k <- C_k - gain E_k / H(omega_k)                                                (R4)
+    C_k <- (1 - leak) C_k - w gain E_k / H(omega_k)                                  (R4)
 
-(R5: the update is weighted by how well the model predicted this step's error,
-:func:`repeatability_weight`) and applied, each tick, as
+with ``w`` (R5, :func:`repeatability_weight`) the weight of how well the model predicted this
+step's error, and applied, each tick, as
 ``d(b) = sum_k m_k Re(C_k exp(2 pi i k b / N))`` (``m_k = 2``: each
 coefficient stands for its conjugate too), rotated and mirrored back into the world. The
 update converges where the model's phase is within 90 degrees of the robot's; its magnitude only
@@ -183,7 +183,7 @@ def measured_local(zmp: np.ndarray, foot_pos: np.ndarray, foot_yaw: float, sign:
     return _to_local(np.asarray(zmp[:2], dtype=float) - foot_pos[:2], foot_yaw, sign)
 
 
-def _to_world(local: np.ndarray, ph: StepPhase) -> np.ndarray:  # noqa: D401
+def _to_world(local: np.ndarray, ph: StepPhase) -> np.ndarray:
     """(2, ...) support-frame, mirrored values to the world frame."""
     c, s = math.cos(ph.yaw), math.sin(ph.yaw)
     lx, ly = local[0], local[1] * ph.sign
