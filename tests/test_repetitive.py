@@ -179,10 +179,9 @@ def _late_rmse(log: dict, first_step: int, last_step: int) -> np.ndarray:
 def test_the_learned_correction_reduces_the_walks_tracking_error(tmp_path):
     """16 steps at 0.14 m/s (constrained LMPC, realistic sensors): over steps 10-14 the true
     ZMP tracks the reference at least 30 % better in x and no worse in y than without."""
-    import csv
-
     from zmpwalk.config import config_from_mapping
     from zmpwalk.engine.run import run_walk
+    from zmpwalk.engine.runlog import read_log
 
     plant = dict(mode_hz=1.754, damping=0.272, dc_gain=1.218, delay_s=0.0, mode_hz_y=3.641,
                  damping_y=0.402, dc_gain_y=1.07, delay_s_y=0.0)  # fmt: skip
@@ -195,11 +194,7 @@ def test_the_learned_correction_reduces_the_walks_tracking_error(tmp_path):
         out = tmp_path / f"rep-{enabled}"
         metrics = run_walk(cfg, out, progress=False, plots=False)
         assert metrics["outcome"] == "completed"
-        with open(out / "log.csv") as f:
-            rows = list(csv.DictReader(f))
-        log = {k: np.array([float(r[k]) for r in rows]) for k in
-               ("t", "t_truth", "step", "zmp_true_x", "zmp_true_y", "zmp_ref_feet_x",
-                "zmp_ref_feet_y", "com_offset_x", "com_offset_y")}  # fmt: skip
+        log = read_log(out / "log.csv")
         results[enabled] = (_late_rmse(log, 10, 14), log)
     off, on = results[False][0], results[True][0]
     assert on[0] <= 0.7 * off[0], (on, off)

@@ -47,7 +47,6 @@ Pure maths: :func:`harmonics`, :func:`plant_response`, :func:`coefficients`, :fu
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import numpy as np
@@ -90,10 +89,6 @@ def plant_response(
     for the commanded-to-real CoM ``model`` (eq. P1)."""
     w = np.asarray(omega, dtype=float)
     return (1.0 + com_height / gravity * w**2) * model.continuous_response(w / (2.0 * math.pi))
-
-
-def _response(model, com_height: float, gravity: float, omega: np.ndarray) -> np.ndarray:
-    return plant_response(omega, com_height, gravity, model)
 
 
 def plant_model(plant, axis: str, fast: bool = True) -> SecondOrderDelay:
@@ -193,11 +188,11 @@ def _to_world(local: np.ndarray, ph: StepPhase) -> np.ndarray:
 class _Profile:
     """The learned coefficients of one step timing (``n_bins`` ticks), both axes."""
 
-    def __init__(self, n_bins: int, ts: float, cfg: RepetitiveConfig, responses):
+    def __init__(self, n_bins: int, ts: float, cfg: RepetitiveConfig, response):
         self.n_bins = n_bins
         self.ks = {ax: harmonics(n_bins, ts, cfg.max_hz, ax == "y") for ax in _AXES}
         w = {ax: 2.0 * math.pi * self.ks[ax] / (n_bins * ts) for ax in _AXES}
-        self.inverse = {ax: 1.0 / responses[ax](w[ax]) for ax in _AXES}
+        self.inverse = {ax: 1.0 / response(ax, w[ax]) for ax in _AXES}  # 1 / H (R3)
         self.coeffs = {ax: np.zeros(len(self.ks[ax]), complex) for ax in _AXES}
         self.values = np.zeros((3, n_bins, 2))  # (derivative, bin, axis) in the support frame
         self.previous = self.values.copy()
@@ -242,15 +237,14 @@ class RepetitiveCorrection:
     def __init__(self, cfg: RepetitiveConfig, plant, com_height: float, gravity: float, ts: float):
         self.cfg = cfg
         self.ts = ts
-        models = {ax: plant_model(plant, ax, cfg.model == "full") for ax in _AXES}
-        self._responses = {
-            ax: functools.partial(_response, models[ax], com_height, gravity) for ax in _AXES
-        }
+        self._models = {ax: plant_model(plant, ax, cfg.model == "full") for ax in _AXES}
+        self._h_g = (com_height, gravity)
         self._profiles: dict[int, _Profile] = {}
         self._history: dict[int, tuple[np.ndarray, StepPhase | None]] = {}
         self._errors: dict[int, np.ndarray] = {}
         self._step: int | None = None
         self._step_valid = True
+        self._current: StepPhase | None = None  # the phase of the last observed sample
         self._blend: tuple[int, int] | None = None  # (profile bins, ticks since its update)
         self._last = np.zeros((2, 3))
         self.skipped = 0  # steps not learned from (a disturbance, a gap in the data)
@@ -258,7 +252,7 @@ class RepetitiveCorrection:
     def profile(self, ph: StepPhase) -> _Profile:
         n = ph.n_double + ph.n_single
         if n not in self._profiles:
-            self._profiles[n] = _Profile(n, self.ts, self.cfg, self._responses)
+            self._profiles[n] = _Profile(n, self.ts, self.cfg, self._response)
         return self._profiles[n]
 
     @property
@@ -275,6 +269,9 @@ class RepetitiveCorrection:
         to the planned support foot (the error is measured relative to the real foot)."""
         self._history[k] = (None if ph is None else ph.local(reference), ph)
         self._history.pop(k - 64, None)
+
+    def _response(self, axis: str, omega: np.ndarray) -> np.ndarray:
+        return plant_response(omega, *self._h_g, self._models[axis])
 
     def phase_of(self, j: int) -> StepPhase | None:
         """The recorded :class:`StepPhase` of sample ``j`` (None if not recorded or standing)."""
