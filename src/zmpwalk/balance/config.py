@@ -128,6 +128,49 @@ class BalanceConfig:
         doc="the landing replan's move of the commanded CoM is spread over this time [s] "
         "(first order: this is its time constant)",
     )
+    step_timing: bool = param(
+        True,
+        doc="re-time the swing after a push: the touchdown (sooner or later, within "
+        "timing_min/max_single_s) whose landing, within NAO's step limits and reachable at "
+        "timing_foot_speed, catches the capture point best (balance/timing.py, T4); pushes "
+        "towards the support foot land the swing foot early for the other foot's outward step",
+    )  # fmt: skip
+    timing_axes: str = param(
+        "xy", choices=("x", "y", "xy"),
+        doc="step timing: the axes whose capture-point deviation may re-time a swing "
+        "(docs/walking.md, \"Step timing\": lateral only met 5 of 24 push cells, both 10)",
+    )  # fmt: skip
+    timing_excess: float = param(
+        0.03, ge=0.0, le=0.3,
+        doc="step timing: a swing is re-timed only where the capture-point deviation exceeds "
+        "what the support ankle holds by this much [m] (the touchdown rule steps from "
+        "step_excess; smaller deviations are left to the landing place and the next steps)",
+    )  # fmt: skip
+    timing_min_single_s: float = param(
+        0.2, gt=0.0, le=2.0,
+        doc="step timing: shortest single support a shortened swing may have [s] (the "
+        "servos' speed limits; the planned one is gait.single_support_s)",
+    )  # fmt: skip
+    timing_max_single_s: float = param(
+        0.4, gt=0.0, le=2.0,
+        doc="step timing: longest single support a lengthened swing may have [s] (a foot sent "
+        "far gets the time to get there)",
+    )  # fmt: skip
+    timing_min_left_s: float = param(
+        0.1, ge=0.0, le=1.0,
+        doc="step timing: the touchdown is never moved closer to now than this [s]",
+    )  # fmt: skip
+    timing_foot_speed: float = param(
+        0.4, gt=0.0, le=5.0,
+        doc="step timing: the swing foot's mean speed over the rest of a shortened swing, to "
+        "the farthest landing the step rule may ask for, is at most this [m/s] (0.14 m/s walks "
+        "swing at ~0.33 m/s; faster, the servos' speed limits leave the foot short)",
+    )  # fmt: skip
+    timing_room: float = param(
+        0.8, gt=0.0, le=1.0,
+        doc="step timing: the share of the step limits' room (T4) the re-timed landing plans "
+        "to use (the rest is slack for the deviation's growth beyond the model)",
+    )  # fmt: skip
     step_freeze: float = param(
         0.75, ge=0.0, le=1.0, doc="swing phase after which the landing point is kept [0-1]"
     )

@@ -195,14 +195,45 @@ class BalanceLayer:
             return self._encoder_gain * self.encoder_xi.deviation
         return self.xi_error
 
+    def _reach(self):
+        """(deviation e (2,), what the support ankle holds (2,), axes stepping (2,) bool)."""
+        sole, p_plan, _ = self._support
+        e = self._step_deviation()
+        reach = np.asarray(self.cfg.step_reach) * stepping.ankle_reach(p_plan, sole, self.half, e)
+        return e, reach, np.abs(e) > reach + np.asarray(self.cfg.step_excess)
+
+    def inward(self) -> np.ndarray | None:
+        """Unit vector (2,) from the swinging foot towards the support foot (None: no swing)."""
+        if self._support is None:
+            return None
+        sole, _, side = self._support
+        return sole[:2, 1] * (1.0 if side == "left" else -1.0)
+
+    def timing_state(self):
+        """(deviation e (2,), what the support ankle holds (2,), axes (2,) bool) for the step
+        timing (``balance.step_timing``, :mod:`~zmpwalk.balance.timing`): the axes of
+        ``timing_axes`` where the deviation exceeds the ankle's hold by ``timing_excess`` and
+        the touchdown rule steps; ``None`` when no axis does (or no foot swings)."""
+        cfg = self.cfg
+        if not (cfg.step_timing and cfg.step_adjustment) or self._support is None:
+            return None
+        if cfg.step_rule != "touchdown":
+            return None
+        e, reach, axes = self._reach()
+        axes = axes & (np.abs(e) > reach + cfg.timing_excess)
+        axes = axes & np.array(["x" in cfg.timing_axes, "y" in cfg.timing_axes])
+        return (e, reach, axes) if axes.any() else None
+
+    def deviation_sign(self) -> np.ndarray:
+        """Sign (2,) of the step rule's capture-point deviation (where a step would go)."""
+        return np.sign(self._step_deviation())
+
     def _touchdown_offset(self, time_left: float):
         """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2)."""
         if self._support is None:
             return np.zeros(2), np.zeros(2, dtype=bool)
-        sole, p_plan, side = self._support
-        e = self._step_deviation()
-        reach = np.asarray(self.cfg.step_reach) * stepping.ankle_reach(p_plan, sole, self.half, e)
-        axes = np.abs(e) > reach + np.asarray(self.cfg.step_excess)
+        sole, _, side = self._support
+        e, reach, axes = self._reach()
         e_td = stepping.touchdown_deviation(e, reach, self.omega, time_left)
         offset = stepping.capture_step(e_td, np.full(2, self.cfg.step_margin))
         if not self.cfg.step_inward:  # the swing foot is not moved towards the support foot

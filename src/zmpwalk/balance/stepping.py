@@ -49,10 +49,29 @@ class EncoderCapturePoint:
 
     def reset(self) -> None:
         self._history: list[np.ndarray] = []
+        self._rebase = False
         self.deviation = np.zeros(2)
+
+    def rebase(self) -> None:
+        """The encoder CoM's base (the odometry's support foot) moves before the next reading:
+        that reading's jump is not motion. The earlier readings are moved by the jump between
+        the next reading and its extrapolation at the last velocity, so the velocity goes on
+        (a jump of the base would read as a velocity spike, and a spike as a push)."""
+        self._rebase = True
+
+    def _shift_history(self, c: np.ndarray) -> None:
+        h = self._history
+        if len(h) >= 2:
+            predicted = h[-1] + (h[-1] - h[-2])
+            self._history = [x + (c - predicted) for x in h]
+        elif h:
+            self._history = [x + (c - h[-1]) for x in h]
 
     def update(self, com_enc: np.ndarray, x_cmd: np.ndarray) -> np.ndarray:
         c = np.asarray(com_enc, dtype=float)[:2]
+        if self._rebase:
+            self._shift_history(c)
+            self._rebase = False
         self._history = (self._history + [c])[-3:]
         x_cmd = np.asarray(x_cmd, dtype=float)
         if len(self._history) < 3:

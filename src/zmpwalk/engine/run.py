@@ -494,7 +494,7 @@ def _steer(engine, commands, out_of_time: bool, stream) -> None:
             warn(stream, "the walk reached engine.max_duration_s: stopping")
             engine.stop()
         return
-    cmd = commands.poll(engine.k * engine.model.ts)
+    cmd = commands.poll(engine.ticks * engine.model.ts)
     if cmd is STOP:
         engine.stop()
     elif isinstance(cmd, Velocity):
@@ -502,7 +502,7 @@ def _steer(engine, commands, out_of_time: bool, stream) -> None:
         if isinstance(commands, ScheduleSource):  # its clips were reported before the walk
             engine.messages.clear()
         for message in engine.messages:
-            warn(stream, f"t = {engine.k * engine.model.ts:.2f} s: {message}")
+            warn(stream, f"t = {engine.ticks * engine.model.ts:.2f} s: {message}")
         engine.messages.clear()
 
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from zmpwalk.balance import BalanceLayer
 from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, step_phase
+from zmpwalk.balance.timing import StepClock, choose_touchdown, step_room
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
@@ -147,7 +148,11 @@ class WalkEngine:
             support_only=eng.stabilizer_support_only,
         )  # fmt: skip
         self.window_length = self.controller.length
-        self.k = 0
+        self.k = 0  # the plan's tick (ahead of real time by clock.skipped after shortened steps)
+        self.ticks = 0  # real ticks walked
+        self.clock = StepClock()  # step timing adjustment (balance/timing.py)
+        self._swing_began = (None, 0)  # (step, real tick its swing began)
+        self._hooked = -1  # the plan tick of the last change of support handled
         frame = robot.read()
         fs = self.plan.foot_state(0)
         first = self.plan.steps[0].support
@@ -244,8 +249,11 @@ class WalkEngine:
         elif self.balance is None:
             return
         if self.balance is not None:
-            time_left = (1.0 - fs.swing_phase) * self.cfg.gait.single_support_s
-            offset = self.balance.step_offset(fs.step_index, fs.swing_phase, time_left)
+            k = self._retime(k, fs)
+            phase = self.clock.phase(fs.step_index, self.ticks, fs.swing_phase)
+            end = self.plan.steps[fs.step_index].ss_end
+            time_left = self.clock.remaining(k, end) * self.cfg.model.ts
+            offset = self.balance.step_offset(fs.step_index, phase, time_left)
             if offset is None:
                 return
             shift += offset
@@ -258,6 +266,44 @@ class WalkEngine:
             if self.balance is not None and target is not None:  # what the limits let through
                 first = self._uncorrected[1]
                 self.balance.applied = np.array([target.x - first.x, target.y - first.y])
+
+    def _retime(self, k: int, fs) -> int:
+        """Step timing (``balance.step_timing``, :mod:`zmpwalk.balance.timing`, T4): land the
+        swing sooner or later when that catches the capture point better; returns the plan
+        tick to go on from (``self.k`` moves with it)."""
+        st = self.plan.steps[fs.step_index]
+        if self._swing_began[0] != st.index:
+            self._swing_began = (st.index, self.ticks)
+        bal, cfg, gait, ts = self.balance, self.cfg.balance, self.cfg.gait, self.cfg.model.ts
+        phase = self.clock.phase(st.index, self.ticks, fs.swing_phase)
+        state = bal.timing_state() if phase <= cfg.step_freeze else None
+        if state is None:
+            return k
+        e, reach, axes = state
+        e = np.where(axes, e, 0.0)
+        base = self._uncorrected[1] if self._uncorrected[0] == st.index else st.target
+        inward = None if cfg.step_inward else bal.inward()
+        room = step_room(st.support, base, np.sign(e), cfg.step_max, gait, inward)
+        catch, later = room.copy(), np.zeros(2)
+        if inward is not None:  # towards the support foot: the other foot's outward step
+            axis = int(np.argmax(np.abs(inward)))
+            if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
+                catch[axis] = min(cfg.step_max, gait.max_feet_separation - gait.feet_separation)
+                later[axis] = gait.double_support_s + cfg.timing_min_single_s
+        elapsed = self.ticks - self._swing_began[1]
+        planned = self.clock.remaining(k, st.ss_end)
+        lo = max(round(cfg.timing_min_left_s / ts), round(cfg.timing_min_single_s / ts) - elapsed)
+        hi = max(round(cfg.timing_max_single_s / ts) - elapsed, planned)
+        ticks = range(max(min(lo, planned), 1), hi + 1)
+        n = choose_touchdown(
+            e, reach, np.full(2, cfg.step_margin), cfg.timing_room * room, cfg.timing_room * catch,
+            later, bal.omega, ticks, planned, ts, fs.trajectory.matrix(phase)[:2, 3],
+            np.array([base.x, base.y]), cfg.timing_foot_speed,
+        )  # fmt: skip
+        if abs(n - planned) < 2:  # no churn for a tick
+            return k
+        self.k = self.clock.retime(st.index, k, self.ticks, phase, st.ss_end, n)
+        return self.k
 
     def _observe(self, com_enc: np.ndarray, zmp_error: np.ndarray) -> np.ndarray:
         """Feed the balance layer the encoder CoM (its early capture point, the step rule);
@@ -336,11 +382,14 @@ class WalkEngine:
         (the foot-to-foot transform measured at the end of the double support, both feet
         loaded) and re-anchor the plan's remaining steps on it."""
         plan = self.plan
-        if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0:
+        if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0 or k == self._hooked:
             return
+        self._hooked = k  # a held plan clock (a lengthened swing) sees this tick again
         step = _step_at(plan, k)
         base, switches = self.odometry.pose, self.odometry.switches
         pose = self.odometry.switch_support(frame, step.support.side)
+        if self.balance is not None:  # the encoder CoM's base moves (balance/stepping.py)
+            self.balance.encoder_xi.rebase()
         planned = step.support
         if not self._anchor:
             return
@@ -461,8 +510,12 @@ class WalkEngine:
         # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
         if not fs.both_on_ground:
             self._correct_step(k, fs, window)
-        k_next = min(k + 1, self.plan.n_samples - 1)
+        step_k = 0 if self.clock.hold > 0 else 1  # the plan clock (re-timed swings)
+        k_next = min(self.k + step_k, self.plan.n_samples - 1)
         fs_next = self.plan.foot_state(k_next)
+        warped = self.clock.phase(fs_next.step_index, self.ticks + 1, fs_next.swing_phase)
+        if warped != fs_next.swing_phase:
+            fs_next = dataclasses.replace(fs_next, swing_phase=warped)
         soles = fs_next.sole_matrices()
         t_left, t_right = soles["left"], soles["right"]
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
@@ -487,13 +540,15 @@ class WalkEngine:
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
         robot.step()
-        self.k += 1
+        t_real = self.ticks * self.model.ts
+        self.k += self.clock.advance()
+        self.ticks += 1
         info = self.controller.info()
         bias = self.estimator.bias
         step = _step_at(plan, k)
         command = (0.0, 0.0, 0.0) if step is None else step.command
         return TickRecord(
-            t=k * self.model.ts, phase=int(fs.phase),
+            t=t_real, phase=int(fs.phase),
             step=-1 if fs.step_index is None else fs.step_index,
             zmp_ref_x=zref[0], zmp_ref_y=zref[1],
             zmp_meas_x=zmp_meas[0], zmp_meas_y=zmp_meas[1],
