@@ -76,3 +76,21 @@ def test_a_corrected_step_moves_the_next_support_on_an_anchored_plan():
     nxt = planner.plan.steps[5]
     assert (nxt.support.x, nxt.support.y) == pytest.approx((target.x, target.y), abs=1e-9)
     assert nxt.target.x - nxt.support.x == pytest.approx(before.x - sup.x, abs=0.01)
+
+
+def test_encoder_capture_point_reads_no_push_in_a_jump_of_its_base():
+    """Moving at 0.3 m/s, the odometry's base moves by 4 cm between two readings (a change of
+    support): after ``rebase`` the velocity stays 0.3 m/s; without it a 2 m/s spike shows."""
+    ts, omega = 0.01, 6.14
+    x_cmd = np.zeros((2, 3))
+    out = []
+    for rebase in (True, False):
+        est = stepping.EncoderCapturePoint(omega, ts)
+        for k in range(6):
+            if k == 4 and rebase:
+                est.rebase()
+            c = np.array([0.3 * ts * k + (0.04 if k >= 4 else 0.0), 0.0])
+            e = est.update(c, x_cmd)
+        out.append(e[0] - c[0])  # the velocity part, v / omega
+    assert out[0] == pytest.approx(0.3 / omega)
+    assert out[1] == pytest.approx((0.3 + 0.04 / (2 * ts)) / omega)

@@ -97,7 +97,9 @@ def test_step_room_is_what_the_nao_step_limits_leave():
     room = timing.step_room(support, target, np.array([1.0, 1.0]), 0.06, gait)
     assert room == pytest.approx([gait.max_step_x - 0.05, 0.06])  # x to 8 cm; y by step_max
     room = timing.step_room(support, target, np.array([-1.0, 1.0]), 0.2, gait)
-    assert room == pytest.approx([0.05 + gait.max_step_x_backward, gait.max_feet_separation - 0.112])
+    assert room == pytest.approx(
+        [0.05 + gait.max_step_x_backward, gait.max_feet_separation - 0.112]
+    )
     # towards the support foot: none when inward steps are not allowed, else to min separation
     inward = np.array([0.0, -1.0])
     room = timing.step_room(support, target, np.array([1.0, -1.0]), 0.06, gait, inward)

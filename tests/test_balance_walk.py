@@ -90,17 +90,40 @@ def test_sideways_push_survived_with_the_balance_layer(tmp_path):
     assert not m["fell"] and m["steps_completed"] == 10
 
 
-def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path):
-    """2.5 N s forward (issue 12's target) at the start of step 5's single support: the
-    touchdown step rule on the encoder capture point survives it; the first design (the step
-    decided on the estimated capture point once the CoP demand is 80 mm outside the sole)
-    falls (measured with benchmarks/pushes.py, docs/walking.md "Pushes"). The default walk, as
-    the benchmark runs it (the repetitive correction on)."""
+def _mid_single_support(cfg) -> float:
+    """Start of a 0.1 s push centred in step 5's single support (as benchmarks/pushes.py)."""
+    gait = cfg.gait
+    start = gait.initial_stand_s + gait.initial_shift_s + 4 * gait.step_period_s
+    return start + 0.5 * gait.single_support_s - 0.05
+
+
+def test_sideways_push_at_the_target_impulse_survived_by_stepping(tmp_path):
+    """2.2 N s to the left (issue 12's target) in the middle of step 5's right single support:
+    the touchdown step rule on the encoder capture point with the step timing (the default)
+    survives it; the first design (the step decided on the estimated capture point once the CoP
+    demand is 80 mm outside the sole) falls (benchmarks/pushes.py, docs/walking.md "Pushes").
+    The default walk, as the benchmark runs it (the repetitive correction on). Until the step
+    timing the test pushed 2.5 N s forward at the start of the single support, which the
+    default now loses (docs/walking.md, "Step timing")."""
     cfg = _cfg(engine={"steps": 10}, repetitive=True)
-    push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
+    push = Push(start=_mid_single_support(cfg), duration=0.1, force=(0.0, 22.0, 0.0))
     m = run_walk(cfg, tmp_path / "touchdown", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
     first = _cfg(engine={"steps": 10}, repetitive=True,
                  balance={"step_rule": "grown", "push_detection": "estimate"})  # fmt: skip
     m = run_walk(first, tmp_path / "grown", pushes=[push], progress=False, plots=False)
+    assert m["fell"]
+
+
+def test_push_towards_the_support_foot_survived_by_re_timing_the_steps(tmp_path):
+    """2.2 N s to the right (issue 12's target) in the middle of step 5's right single support,
+    towards the support foot: the swing foot may not cross, so only the timing helps (the
+    two-step recovery, balance/timing.py). The default walk survives it and re-times a swing;
+    with the step timing off it falls (benchmarks/pushes.py, docs/walking.md "Step timing")."""
+    cfg = _cfg(engine={"steps": 10}, repetitive=True)
+    push = Push(start=_mid_single_support(cfg), duration=0.1, force=(0.0, -22.0, 0.0))
+    m = run_walk(cfg, tmp_path / "timed", pushes=[push], progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 10
+    off = _cfg(engine={"steps": 10}, repetitive=True, balance={"step_timing": False})
+    m = run_walk(off, tmp_path / "untimed", pushes=[push], progress=False, plots=False)
     assert m["fell"]

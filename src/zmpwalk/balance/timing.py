@@ -33,11 +33,11 @@ duration (the foot keeps its place on the swing trajectory; no jump).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from zmpwalk.balance import stepping
+from zmpwalk.gait.footsteps import Footstep, clip_to_reachable
 
 __all__ = ["choose_touchdown", "SwingWarp", "StepClock", "step_room"]
 
@@ -117,8 +117,6 @@ def step_room(support, target, sign, step_max: float, gait, inward=None) -> np.n
     (:func:`~zmpwalk.gait.footsteps.clip_to_reachable` with ``gait``'s limits). With ``inward``
     (2,) the unit vector towards the support foot, a move along it has no room (the swing foot
     is not moved towards the support foot)."""
-    from zmpwalk.gait.footsteps import Footstep, clip_to_reachable
-
     base = np.array([target.x, target.y])
     room = np.zeros(2)
     for i in range(2):
