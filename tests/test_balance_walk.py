@@ -95,12 +95,18 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     touchdown step rule on the encoder capture point survives it; the first design (the step
     decided on the estimated capture point once the CoP demand is 80 mm outside the sole)
     falls (measured with benchmarks/pushes.py, docs/walking.md "Pushes"). The default walk, as
-    the benchmark runs it (the repetitive correction on)."""
-    cfg = _cfg(engine={"steps": 10}, repetitive=True)
+    the benchmark runs it (the repetitive correction on); the two rules compared without the
+    ankles' gyro damping, with which the first design survives this push too (docs/walking.md,
+    "Gyro damping")."""
     push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
+    m = run_walk(_cfg(engine={"steps": 10}, repetitive=True), tmp_path / "default",
+                 pushes=[push], progress=False, plots=False)  # fmt: skip
+    assert not m["fell"] and m["steps_completed"] == 10
+    undamped = {"steps": 10, "stabilizer_gyro": (0.0, 0.0)}
+    cfg = _cfg(engine=undamped, repetitive=True)
     m = run_walk(cfg, tmp_path / "touchdown", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    first = _cfg(engine={"steps": 10}, repetitive=True,
+    first = _cfg(engine=undamped, repetitive=True,
                  balance={"step_rule": "grown", "push_detection": "estimate"})  # fmt: skip
     m = run_walk(first, tmp_path / "grown", pushes=[push], progress=False, plots=False)
     assert m["fell"]

@@ -118,6 +118,7 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         data["engine"].update(controller=controller, speed=0.14, steps=10, feedback_gain=0.05)
         data["engine"]["anchor_on_odometry"] = False
         data["engine"]["swing_frame_blend"] = (0.0, 0.0)  # the swing frame switch of then
+        data["engine"]["stabilizer_gyro"] = (0.0, 0.0)  # no ankle damping then
         data["balance"]["enabled"] = False
         data["repetitive"]["enabled"] = False  # neither the learned correction of later
         data["gait"]["start_ramp_steps"] = 0  # nor the start ramp

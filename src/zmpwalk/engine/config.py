@@ -47,10 +47,11 @@ class EngineConfig:
         "controlled state propagated one step; with feedback_gain 1 the paper's A x_est + b u)",
     )
     stabilizer_gyro: tuple[float, float] = param(
-        (0.0, 0.0),
+        (0.03, 0.05),
         ge=-1.0,
         le=1.0,
-        doc="balance stabilizer: ankle (pitch, roll) per torso gyro rate [rad per rad/s] (0 = off)",
+        doc="balance stabilizer: ankle (pitch, roll) per torso gyro rate [rad per rad/s] (0 = off; "
+        "the default damps the compliance mode: docs/walking.md, \"Gyro damping\")",
     )
     stabilizer_tilt: tuple[float, float] = param(
         (0.0, 0.0),
