@@ -85,7 +85,22 @@ def test_both_ankles_when_not_support_only_and_off_passes_through():
     assert not off.enabled and off.apply(q0, np.ones(3), np.eye(3), "left") is q0
 
 
+def test_offsets_are_bounded_by_the_limit_and_unchanged_below_it():
+    """A gyro spike (5 rad/s at gain 0.05: 0.25 rad asked) is cut to the limit on each axis,
+    with its sign; below the limit the offsets are ankle_offsets' own."""
+    stab = BalanceStabilizer((0.05, 0.05), limit=0.1)
+    q = stab.apply(np.zeros(26), np.array([-5.0, 5.0, 0.0]), np.eye(3), "left")
+    assert q[_index("LAnklePitch")] == pytest.approx(0.1)
+    assert q[_index("LAnkleRoll")] == pytest.approx(-0.1)
+    gyro = np.array([0.4, -0.6, 0.0])
+    q = stab.apply(np.zeros(26), gyro, _rot(0.0, 0.02, 0.0), "left")
+    expected = ankle_offsets(gyro, _rot(0.0, 0.02, 0.0), (0.05, 0.05), (0.0, 0.0))
+    assert (q[_index("LAnklePitch")], q[_index("LAnkleRoll")]) == pytest.approx(expected)
+
+
 def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="limit"):
+        BalanceStabilizer(limit=0.0)
     with pytest.raises(ValueError, match="gyro_gains"):
         BalanceStabilizer(gyro_gains=(0.1,))
     with pytest.raises(ValueError, match="tilt_gains"):

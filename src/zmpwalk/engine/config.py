@@ -62,6 +62,11 @@ class EngineConfig:
     stabilizer_support_only: bool = param(
         True, doc="balance stabilizer: in single support, act on the support ankle only"
     )
+    stabilizer_limit: float = param(
+        0.15, gt=0.0, le=0.5,
+        doc="balance stabilizer: largest ankle pitch / roll offset it applies [rad] (a safety "
+        "bound: walks stay far below it)",
+    )  # fmt: skip
     actuation_gamma: float = param(
         0.0, ge=0.0, le=1.0, doc="actuation error correction gamma (section VI; 0 = off)"
     )

@@ -144,7 +144,7 @@ class WalkEngine:
             )
         self.stabilizer = BalanceStabilizer(
             eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
-            support_only=eng.stabilizer_support_only,
+            support_only=eng.stabilizer_support_only, limit=eng.stabilizer_limit,
         )  # fmt: skip
         self.window_length = self.controller.length
         self.k = 0

@@ -86,6 +86,8 @@ class BalanceStabilizer:
         tilt_ref: commanded torso (pitch, roll) [rad] (the walk's constant torso lean).
         support_only: in single support, offset only the support leg's ankle (the swing foot
             keeps its planned orientation for the landing); both ankles in double support.
+        limit: largest offset [rad] applied to each of pitch and roll (a gyro spike or a
+            toppling torso must not swing the ankles to their stops); > 0.
 
     All gains zero turns the stabilizer off (:attr:`enabled` False; postures pass unchanged).
     """
@@ -96,7 +98,11 @@ class BalanceStabilizer:
         tilt_gains=(0.0, 0.0),
         tilt_ref=(0.0, 0.0),
         support_only: bool = True,
+        limit: float = 0.15,
     ):
+        if not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):
+            raise ValueError(f"limit must be a finite angle > 0 rad, got {limit!r}")
+        self.limit = float(limit)
         self.gyro_gains = _gain_pair("gyro_gains", gyro_gains)
         self.tilt_gains = _gain_pair("tilt_gains", tilt_gains)
         self.tilt_ref = _gain_pair("tilt_ref", tilt_ref)
@@ -114,6 +120,8 @@ class BalanceStabilizer:
         d_pitch, d_roll = ankle_offsets(
             gyro, torso_rot, self.gyro_gains, self.tilt_gains, self.tilt_ref
         )
+        d_pitch = min(max(d_pitch, -self.limit), self.limit)
+        d_roll = min(max(d_roll, -self.limit), self.limit)
         self.last_offsets = (d_pitch, d_roll)
         if self.support_only and support in _ANKLES:
             sides = (support,)
