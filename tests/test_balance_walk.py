@@ -97,12 +97,15 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     falls (measured with benchmarks/pushes.py, docs/walking.md "Pushes"). The default walk, as
     the benchmark runs it (the repetitive correction on); the two rules compared without the
     ankles' gyro damping, with which the first design survives this push too (docs/walking.md,
-    "Gyro damping")."""
+    "Gyro damping"), on the same push backward (since the encoder capture point keeps its
+    velocity across a change of support, the undamped robot loses the forward one with either
+    rule; docs/walking.md, "Step timing")."""
     push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
     m = run_walk(_cfg(engine={"steps": 10}, repetitive=True), tmp_path / "default",
                  pushes=[push], progress=False, plots=False)  # fmt: skip
     assert not m["fell"] and m["steps_completed"] == 10
     undamped = {"steps": 10, "stabilizer_gyro": (0.0, 0.0)}
+    push = Push(start=2.36, duration=0.1, force=(-25.0, 0.0, 0.0))
     cfg = _cfg(engine=undamped, repetitive=True)
     m = run_walk(cfg, tmp_path / "touchdown", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
@@ -119,13 +122,14 @@ def _mid_single_support(cfg) -> float:
     return start + 0.5 * gait.single_support_s - 0.05
 
 
-def test_push_towards_the_support_foot_survived_by_re_timing_the_steps(tmp_path):
-    """2.2 N s to the right (issue 12's target) in the middle of step 5's right single support,
-    towards the support foot: the swing foot may not cross, so only the timing helps (the
-    two-step recovery, balance/timing.py). The default walk survives it and re-times a swing;
-    with the step timing off it falls (benchmarks/pushes.py, docs/walking.md "Step timing")."""
+def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
+    """2.2 N s to the left (issue 12's target) in the middle of step 5's right single support,
+    towards the swing foot, which is sent out by the step rule late in its swing: the default
+    walk (the step timing gives the foot the time to get there, balance/timing.py) survives
+    it; with the step timing off it falls (benchmarks/pushes.py, docs/walking.md "Step
+    timing")."""
     cfg = _cfg(engine={"steps": 10}, repetitive=True)
-    push = Push(start=_mid_single_support(cfg), duration=0.1, force=(0.0, -22.0, 0.0))
+    push = Push(start=_mid_single_support(cfg), duration=0.1, force=(0.0, 22.0, 0.0))
     m = run_walk(cfg, tmp_path / "timed", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
     off = _cfg(engine={"steps": 10}, repetitive=True, balance={"step_timing": False})

@@ -136,9 +136,10 @@ class BalanceConfig:
         "towards the support foot land the swing foot early for the other foot's outward step",
     )  # fmt: skip
     timing_axes: str = param(
-        "xy", choices=("x", "y", "xy"),
-        doc="step timing: the axes whose capture-point deviation may re-time a swing "
-        "(docs/walking.md, \"Step timing\": lateral only met 5 of 24 push cells, both 10)",
+        "y", choices=("x", "y", "xy"),
+        doc="step timing: the axes whose capture-point deviation may re-time a swing (with "
+        "the gyro damping the ankles and the landing place catch the sagittal pushes; "
+        "docs/walking.md, \"Step timing\": 19 of 24 push cells with y, 15 with xy)",
     )  # fmt: skip
     timing_excess: float = param(
         0.03, ge=0.0, le=0.3,
