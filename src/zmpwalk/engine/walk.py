@@ -305,6 +305,16 @@ class WalkEngine:
         self.k = self.clock.retime(st.index, k, self.ticks, phase, st.ss_end, n)
         return self.k
 
+    def _next_foot_state(self):
+        """The plan's contact state at the next tick, on the plan clock (held while a swing is
+        lengthened) with a re-timed swing's phase (:class:`~zmpwalk.balance.timing.StepClock`)."""
+        step_k = 0 if self.clock.hold > 0 else 1
+        fs_next = self.plan.foot_state(min(self.k + step_k, self.plan.n_samples - 1))
+        warped = self.clock.phase(fs_next.step_index, self.ticks + 1, fs_next.swing_phase)
+        if warped != fs_next.swing_phase:
+            fs_next = dataclasses.replace(fs_next, swing_phase=warped)
+        return fs_next
+
     def _observe(self, com_enc: np.ndarray, zmp_error: np.ndarray) -> np.ndarray:
         """Feed the balance layer the encoder CoM (its early capture point, the step rule);
         returns the sensed ZMP error for the controller (zero while the layer recovers a push
@@ -510,12 +520,7 @@ class WalkEngine:
         # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
         if not fs.both_on_ground:
             self._correct_step(k, fs, window)
-        step_k = 0 if self.clock.hold > 0 else 1  # the plan clock (re-timed swings)
-        k_next = min(self.k + step_k, self.plan.n_samples - 1)
-        fs_next = self.plan.foot_state(k_next)
-        warped = self.clock.phase(fs_next.step_index, self.ticks + 1, fs_next.swing_phase)
-        if warped != fs_next.swing_phase:
-            fs_next = dataclasses.replace(fs_next, swing_phase=warped)
+        fs_next = self._next_foot_state()
         soles = fs_next.sole_matrices()
         t_left, t_right = soles["left"], soles["right"]
         support = "mean" if fs_next.both_on_ground else fs_next.support.side
@@ -523,7 +528,7 @@ class WalkEngine:
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
         offset = np.zeros((2, 3))
         if self.repetitive is not None:
-            offset = self.repetitive.offset(step_phase(self.plan, k_next))
+            offset = self.repetitive.offset(step_phase(self.plan, fs_next.k))
             com_target[:2] += offset[:, 0]
         swing, measured_torso, blend = self._swing_frame(frame, fs, fs_next)
         sol = self.ik.solve(
