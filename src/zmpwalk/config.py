@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from zmpwalk.balance.config import BalanceConfig, RepetitiveConfig
+from zmpwalk.balance.config import BalanceConfig, RepetitiveConfig, StiffnessConfig
 from zmpwalk.control.config import LMPCConfig, PreviewConfig
 from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
@@ -45,6 +45,7 @@ class Config:
     engine: EngineConfig = dataclasses.field(default_factory=EngineConfig)
     balance: BalanceConfig = dataclasses.field(default_factory=BalanceConfig)
     repetitive: RepetitiveConfig = dataclasses.field(default_factory=RepetitiveConfig)
+    stiffness: StiffnessConfig = dataclasses.field(default_factory=StiffnessConfig)
     lola: LolaConfig = dataclasses.field(default_factory=LolaConfig)
     identify: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
 

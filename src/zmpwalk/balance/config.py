@@ -176,3 +176,40 @@ class RepetitiveConfig:
     blend_ticks: int = param(
         10, ge=1, le=1000, doc="ticks over which a newly learned profile replaces the old one"
     )
+
+
+@section
+class StiffnessConfig:
+    """Online estimate of the leg servos' stiffness (``[stiffness]``, eqs. K1-K3,
+    :mod:`zmpwalk.balance.stiffness`): the balance layer's load feedforward (eq. B5) then uses
+    the estimate instead of ``balance.joint_stiffness``, which becomes its prior."""
+
+    enabled: bool = param(
+        True, doc="estimate the stiffness from encoders and FSRs while walking (off: the "
+        "feedforward assumes balance.joint_stiffness)",
+    )  # fmt: skip
+    prior_weight: float = param(
+        45.0, ge=0.0, le=1e6,
+        doc="weight of the prior balance.joint_stiffness in eq. K2 [N^2 m^2] (about 20 samples "
+        "of the support knee's and ankle's 1.5 N m)",
+    )  # fmt: skip
+    forget_s: float = param(
+        20.0, gt=0.0, le=1e4, doc="time constant of the estimate's forgetting (eq. K2) [s]"
+    )
+    rate_ridge: float = param(
+        1e-3, gt=0.0, le=1e3,
+        doc="ridge on the velocity term of eq. K2 [(rad/s)^2] (keeps it solvable at rest)",
+    )  # fmt: skip
+    single_support_share: float = param(
+        0.95, gt=0.5, le=1.0,
+        doc="a foot is used when it carries this share of the total FSR load (single support)",
+    )  # fmt: skip
+    min_load: float = param(
+        0.6, ge=0.0, le=2.0,
+        doc="samples with a total FSR load below this share of the robot's weight are skipped "
+        "(impacts, a foot leaving the ground)",
+    )  # fmt: skip
+    bounds: tuple[float, float] = param(
+        (10.0, 2000.0), gt=0.0, le=1e5,
+        doc="the estimate is kept inside (low, high) [N m/rad]",
+    )  # fmt: skip

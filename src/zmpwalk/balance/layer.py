@@ -65,6 +65,8 @@ class BalanceLayer:
         self.gravity = gravity
         self.ts = ts
         self.mass = float(mass)
+        self.stiffness = cfg.joint_stiffness  # what the load feedforward (B5) assumes; the
+        # engine sets the online estimate here ([stiffness], zmpwalk.balance.stiffness)
         self.half = (
             max(sole_half[0] - cfg.cop_margin, 0.0),
             max(sole_half[1] - cfg.cop_margin, 0.0),
@@ -163,7 +165,7 @@ class BalanceLayer:
         com = x_cmd[:, 0]
         out = q.copy()
         ff_pitch, ff_roll = self.cfg.load_feedforward
-        scale = np.where(_IS_PITCH, ff_pitch, ff_roll) / self.cfg.joint_stiffness
+        scale = np.where(_IS_PITCH, ff_pitch, ff_roll) / self.stiffness
         for side, (w, cop) in cops.items():
             if w <= 1e-3:
                 continue

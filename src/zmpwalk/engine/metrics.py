@@ -388,6 +388,9 @@ def summarize_walk(
         "controller_step_us": percentiles(col(COL.controller_us)),
         "engine_tick_us": percentiles(col(COL.tick_us)),
         "ik_clipped_ticks": int(np.nansum(col(COL.ik_clipped))) if COL.ik_clipped in log else None,
+        "stiffness_estimate": (
+            _last_finite(col(COL.stiffness_est)) if COL.stiffness_est in log else None
+        ),
         "ticks": int(n),
         "duration_s": sim_time,
         "wall_time_s": float(wall_time_s),
@@ -396,6 +399,13 @@ def summarize_walk(
 
 
 # --------------------------------------------------------------------------- where the walk went
+def _last_finite(values) -> float | None:
+    """The last finite value of a column (None if there is none)."""
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    return float(finite[-1]) if finite.size else None
+
+
 def _wrap(angle: float) -> float:
     return math.remainder(float(angle), 2 * math.pi)
 

@@ -97,6 +97,7 @@ class TickRecord:
     torso_yaw: float = NAN  # truth
     com_offset_x: float = NAN  # the repetitive correction added to the commanded CoM (world)
     com_offset_y: float = NAN
+    stiffness_est: float = NAN  # the balance layer's servo stiffness estimate [N m/rad] (eq. K3)
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after

@@ -38,6 +38,7 @@ import numpy as np
 
 from zmpwalk.balance import BalanceLayer
 from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, step_phase
+from zmpwalk.balance.stiffness import StiffnessEstimator
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
@@ -189,6 +190,13 @@ class WalkEngine:
                 cfg.repetitive, cfg.plant, cfg.model.com_height, cfg.model.gravity, cfg.model.ts
             )
         self._fsr_delay = cfg.estimation.fsr_delay_samples
+        self.stiffness = None  # the servo stiffness estimate the load feedforward uses (K1-K3)
+        self._q_sent = None  # the joint targets commanded last tick
+        if self.balance is not None and cfg.stiffness.enabled:
+            self.stiffness = StiffnessEstimator(
+                cfg.stiffness, cfg.balance.joint_stiffness, cfg.model.ts, self._fsr_delay,
+                self.body.total_mass * cfg.model.gravity,
+            )  # fmt: skip
 
     @property
     def plan(self):
@@ -438,6 +446,11 @@ class WalkEngine:
             com_enc = com_level + off
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
+        if self.stiffness is not None:  # the load feedforward's stiffness (eqs. K1-K3)
+            self.balance.stiffness = self.stiffness.update(
+                frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
+                (frame.cop_left, frame.cop_right),
+            )  # fmt: skip
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -486,6 +499,7 @@ class WalkEngine:
             q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
+        self._q_sent = q_cmd
         robot.step()
         self.k += 1
         info = self.controller.info()
@@ -511,4 +525,5 @@ class WalkEngine:
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
+            stiffness_est=math.nan if self.balance is None else self.balance.stiffness,
         )  # fmt: skip

@@ -1,0 +1,142 @@
+"""Online estimate of the leg servos' stiffness from what the robot measures (eqs. K1-K3).
+
+The balance layer's load feedforward (eq. B5, ``q_des - J^T f / kp``) needs the servos'
+position gain ``kp``: a robot twice as stiff as assumed gets twice the pre-deflection it needs,
+and the over-compensation shows as a lateral ZMP error of 25-30 mm (docs/walking.md,
+"Stiff and soft servos"). The gain is read from the walk itself. A position servo holding a
+load torque ``tau`` (the moment of the ground force about the joint, eq. B4) settles where
+
+    q_meas(k) - q_cmd(k - 1) = c tau(k) - c_v q_dot(k),     c = 1 / kp, c_v = kv / kp   (K1)
+
+(the servo torque ``kp (q_cmd - q) - kv q_dot`` balancing the load; the command of tick
+``k - 1`` is what the servo held until the encoders of tick ``k`` were read; the velocity
+term also absorbs a command delay, ``q_dot`` times the delay). ``tau`` comes from the FSRs:
+the loaded foot's measured load ``F`` (vertical in the world, into the torso frame by the IMU)
+at its measured CoP, placed by the encoder kinematics (eq. B4, :func:`load_torques`) on the
+knee and ankle pitch of the support leg in single support (the hip's torques carry the
+neglected leg and swing-leg weights, the roll joints the double support's internal forces).
+The FSRs show the load of ``fsr_delay`` ticks earlier: the encoder samples are paired with
+the FSR reading that shows their tick.
+
+Per sample ``x = (tau, -q_dot)``, the normal equations with a forgetting factor
+``lambda = exp(-ts / forget_s)`` and a prior of weight ``w0`` on the nominal compliance
+
+    A <- lambda A + x x^T,   b <- lambda b + x d;   (A + diag(w0, r)) theta = b + (w0 c0, 0)  (K2)
+
+give ``theta = (c, c_v)`` and the estimate ``kp_hat = 1 / c`` (K3), kept inside
+``[stiffness] bounds``. :func:`fit_compliance` is the batch least squares of (K1) (the same
+solution without prior or forgetting).
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+
+import numpy as np
+
+from zmpwalk.balance import design
+from zmpwalk.balance.config import StiffnessConfig
+from zmpwalk.nao import description as nao
+from zmpwalk.nao import kinematics
+
+__all__ = ["ESTIMATION_JOINTS", "load_torques", "fit_compliance", "StiffnessEstimator"]
+
+ESTIMATION_JOINTS = (3, 4)  # knee and ankle pitch (``LEG_JOINTS`` order)
+
+
+def load_torques(
+    side: str, q_leg: np.ndarray, cop: np.ndarray, load: float, imu_rot: np.ndarray
+) -> np.ndarray:
+    """Joint torques (6,) [N m] of the ground force on a loaded leg (eq. B4 with measured data).
+
+    ``q_leg`` (6,): the leg's encoders; ``cop`` (2,): the foot's CoP in its sole frame [m];
+    ``load`` [N]: its FSR load, taken vertical in the world (``imu_rot``: torso to world).
+    """
+    sole = kinematics.leg_fk(side, q_leg)
+    point = sole[:3, :3] @ np.array([float(cop[0]), float(cop[1]), 0.0]) + sole[:3, 3]
+    force = np.asarray(imu_rot, dtype=float).T @ np.array([0.0, 0.0, float(load)])
+    return design.leg_torques(side, q_leg, point, force)
+
+
+def fit_compliance(tau: np.ndarray, deflection: np.ndarray, rate: np.ndarray):
+    """Batch least squares of (K1): ``(c, c_v)`` from samples of ``tau``, ``q_meas - q_cmd``
+    and ``q_dot`` (all (n,)); ``1 / c`` is the stiffness, ``c_v / c`` the damping."""
+    x = np.column_stack((np.asarray(tau, float), -np.asarray(rate, float)))
+    theta, *_ = np.linalg.lstsq(x, np.asarray(deflection, float), rcond=None)
+    return float(theta[0]), float(theta[1])
+
+
+class StiffnessEstimator:
+    """The recursive estimate (K2-K3) of the leg servos' stiffness, fed every tick.
+
+    Args:
+        cfg: the ``[stiffness]`` section.
+        nominal: the stiffness assumed before any data [N m/rad] (``balance.joint_stiffness``).
+        ts: the control period [s].
+        fsr_delay: ticks by which the FSR readings lag the encoders
+            (``estimation.fsr_delay_samples``).
+        weight: the robot's weight [N] (samples with less total load are not used).
+    """
+
+    def __init__(
+        self, cfg: StiffnessConfig, nominal: float, ts: float, fsr_delay: int, weight: float
+    ):  # fmt: skip
+        if not (nominal > 0 and math.isfinite(nominal)):
+            raise ValueError(f"nominal stiffness must be > 0 N m/rad, got {nominal!r}")
+        if fsr_delay < 0:
+            raise ValueError(f"fsr_delay must be >= 0 ticks, got {fsr_delay!r}")
+        self.cfg = cfg
+        self.nominal = float(nominal)
+        self.ts = ts
+        self.weight = float(weight)
+        self._lambda = math.exp(-ts / cfg.forget_s)
+        self._encoders = collections.deque(maxlen=fsr_delay + 1)  # (q, imu_rot, d, q_dot)
+        self._previous_q: np.ndarray | None = None
+        self._a = np.zeros((2, 2))
+        self._b = np.zeros(2)
+        self.samples = 0
+        self.stiffness = self.nominal
+
+    def update(self, q, imu_rot, q_cmd_previous, loads, cops) -> float:
+        """One tick: the encoders ``q`` (26,) and IMU orientation (3, 3) read now, the joint
+        targets (26,) commanded the tick before (None at the first tick), the FSR ``loads``
+        (left, right) [N] and ``cops`` (left, right) (2,) each in its sole frame as read now
+        (they show the tick ``fsr_delay`` ago). Returns the stiffness estimate [N m/rad]."""
+        q = np.asarray(q, dtype=float)
+        if q_cmd_previous is None or self._previous_q is None:
+            self._previous_q = q.copy()
+            self._encoders.clear()
+            return self.stiffness
+        rate = (q - self._previous_q) / self.ts
+        self._previous_q = q.copy()
+        deflection = q - np.asarray(q_cmd_previous, dtype=float)
+        self._encoders.append((q, np.asarray(imu_rot, dtype=float), deflection, rate))
+        if len(self._encoders) < self._encoders.maxlen:
+            return self.stiffness
+        q_then, rot_then, d_then, rate_then = self._encoders[0]
+        total = float(loads[0] + loads[1])
+        if total < self.cfg.min_load * self.weight:
+            return self.stiffness
+        for i, side in enumerate(nao.SIDES):
+            if loads[i] >= self.cfg.single_support_share * total:
+                idx = nao.LEG_INDEX[side]
+                tau = load_torques(side, q_then[idx], cops[i], loads[i], rot_then)
+                for j in ESTIMATION_JOINTS:
+                    self._add(tau[j], d_then[idx[j]], rate_then[idx[j]])
+        return self._solve()
+
+    def _add(self, tau: float, deflection: float, rate: float) -> None:
+        x = np.array([tau, -rate])
+        self._a = self._lambda * self._a + np.outer(x, x)
+        self._b = self._lambda * self._b + x * deflection
+        self.samples += 1
+
+    def _solve(self) -> float:
+        w0 = self.cfg.prior_weight
+        a = self._a + np.diag([w0, self.cfg.rate_ridge])
+        b = self._b + np.array([w0 / self.nominal, 0.0])
+        c = float(np.linalg.solve(a, b)[0])
+        lo, hi = self.cfg.bounds
+        self.stiffness = hi if c <= 1.0 / hi else min(max(1.0 / c, lo), hi)
+        return self.stiffness
