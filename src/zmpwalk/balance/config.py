@@ -8,7 +8,7 @@ capture-point gain).
 
 from __future__ import annotations
 
-from zmpwalk.settings import param, section
+from zmpwalk.settings import ConfigError, param, section
 
 
 @section
@@ -210,6 +210,13 @@ class StiffnessConfig:
         "(impacts, a foot leaving the ground)",
     )  # fmt: skip
     bounds: tuple[float, float] = param(
-        (10.0, 2000.0), gt=0.0, le=1e5,
-        doc="the estimate is kept inside (low, high) [N m/rad]",
+        (0.5, 8.0), gt=0.0, le=100.0,
+        doc="the estimate is kept within (low, high) times balance.joint_stiffness (a wrong "
+        "estimate cannot scale the load feedforward by more than 2x up or 8x down)",
     )  # fmt: skip
+
+    def __post_init__(self) -> None:
+        if not self.bounds[0] < self.bounds[1]:
+            raise ConfigError(
+                f"stiffness.bounds: expected (low, high) with low < high, got {self.bounds!r}"
+            )

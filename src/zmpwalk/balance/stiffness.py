@@ -23,9 +23,9 @@ Per sample ``x = (tau, -q_dot)``, the normal equations with a forgetting factor
 
     A <- lambda A + x x^T,   b <- lambda b + x d;   (A + diag(w0, r)) theta = b + (w0 c0, 0)  (K2)
 
-give ``theta = (c, c_v)`` and the estimate ``kp_hat = 1 / c`` (K3), kept inside
-``[stiffness] bounds``. :func:`fit_compliance` is the batch least squares of (K1) (the same
-solution without prior or forgetting).
+give ``theta = (c, c_v)`` and the estimate ``kp_hat = 1 / c`` (K3), kept within
+``[stiffness] bounds`` times the nominal ``balance.joint_stiffness``. :func:`fit_compliance`
+is the batch least squares of (K1) (the same solution without prior or forgetting).
 """
 
 from __future__ import annotations
@@ -137,6 +137,6 @@ class StiffnessEstimator:
         a = self._a + np.diag([w0, self.cfg.rate_ridge])
         b = self._b + np.array([w0 / self.nominal, 0.0])
         c = float(np.linalg.solve(a, b)[0])
-        lo, hi = self.cfg.bounds
+        lo, hi = (self.nominal * r for r in self.cfg.bounds)
         self.stiffness = hi if c <= 1.0 / hi else min(max(1.0 / c, lo), hi)
         return self.stiffness
