@@ -209,6 +209,15 @@ class StiffnessConfig:
         doc="samples with a total FSR load below this share of the robot's weight are skipped "
         "(impacts, a foot leaving the ground)",
     )  # fmt: skip
+    soften: bool = param(
+        True, doc="on a robot stiffer than balance.joint_stiffness, feed the encoders' "
+        "deflection back into the leg targets so the servos act as the nominal stiffness (K4)",
+    )  # fmt: skip
+    soften_margin: float = param(
+        0.2, ge=0.0, le=10.0,
+        doc="soften only a robot estimated stiffer than balance.joint_stiffness by more than "
+        "this share, down to that (the estimate is 7-20 % high on the simulated robots)",
+    )  # fmt: skip
     bounds: tuple[float, float] = param(
         (0.5, 8.0), gt=0.0, le=100.0,
         doc="the estimate is kept within (low, high) times balance.joint_stiffness (a wrong "

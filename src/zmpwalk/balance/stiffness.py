@@ -140,3 +140,28 @@ class StiffnessEstimator:
         lo, hi = (self.nominal * r for r in self.cfg.bounds)
         self.stiffness = hi if c <= 1.0 / hi else min(max(1.0 / c, lo), hi)
         return self.stiffness
+
+    @property
+    def effective(self) -> float:
+        """The stiffness the robot shows with :meth:`soften` applied [N m/rad]: the estimate,
+        at most the nominal one when ``soften`` is on."""
+        if self.cfg.soften:
+            return min(self.stiffness, self._softened)
+        return self.stiffness
+
+    @property
+    def _softened(self) -> float:
+        return self.nominal * (1.0 + self.cfg.soften_margin)
+
+    def soften(self, q_target: np.ndarray, q_meas: np.ndarray, joints) -> np.ndarray:
+        """Joint targets (26,) that make a stiffer servo behave like the nominal one (K4):
+        ``q_target + g (q_meas - q_target)`` on ``joints`` with ``g = 1 - kp_nominal / kp_hat``
+        (0 when the robot is not stiffer than the nominal). A servo ``kp (u - q)`` then holds a
+        load ``tau`` at ``q - q_target = tau / kp_nominal``, as the layer was designed for."""
+        out = np.array(q_target, dtype=float)
+        if not self.cfg.soften or self.stiffness <= self._softened:
+            return out
+        g = 1.0 - self._softened / self.stiffness
+        q_meas = np.asarray(q_meas, dtype=float)
+        out[joints] += g * (q_meas[joints] - out[joints])
+        return out

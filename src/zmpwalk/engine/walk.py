@@ -70,6 +70,9 @@ __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
 
 
 
+_SOFTENED = np.concatenate([nao.LEG_INDEX[s] for s in nao.SIDES])  # the leg joints (K4)
+
+
 def _step_at(plan, k: int):
     """The step in progress at tick ``k`` (in double support: the next one; None after the last)."""
     j = int(plan.step_of[k])
@@ -447,10 +450,11 @@ class WalkEngine:
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
         if self.stiffness is not None:  # the load feedforward's stiffness (eqs. K1-K3)
-            self.balance.stiffness = self.stiffness.update(
+            self.stiffness.update(
                 frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
                 (frame.cop_left, frame.cop_right),
             )  # fmt: skip
+            self.balance.stiffness = self.stiffness.effective
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -493,6 +497,8 @@ class WalkEngine:
         q_cmd = sol.q
         if self.balance is not None:
             q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
+        if self.stiffness is not None:  # a stiffer robot acts as the nominal one (K4)
+            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
         if self.rate_limiter is not None:
@@ -525,5 +531,5 @@ class WalkEngine:
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
-            stiffness_est=math.nan if self.balance is None else self.balance.stiffness,
+            stiffness_est=math.nan if self.stiffness is None else self.stiffness.stiffness,
         )  # fmt: skip
