@@ -134,3 +134,35 @@ def test_stiff_robot_walk_estimates_its_stiffness_and_tracks(tmp_path):
     assert not m["fell"]
     assert m["stiffness_estimate"] == pytest.approx(100.0, rel=0.3)
     assert m["zmp_rmse_m"]["y"] < 0.020 and m["zmp_rmse_m"]["x"] < 0.020
+
+
+def _servo_under_load(kp, kv, load, estimator, ticks=300, sub=10):
+    """A joint of inertia 0.01 kg m^2 on a position servo ``kp (u - q) - kv q_dot`` holding a
+    constant load torque, its target ``u`` softened (K4) once per tick from the encoder."""
+    q, qd, inertia, dt = 0.0, 0.0, 0.01, TS / sub
+    joints = np.array([LEFT[3]])
+    for _ in range(ticks):
+        meas = np.zeros(26)
+        meas[LEFT[3]] = q
+        u = estimator.soften(np.zeros(26), meas, joints)[LEFT[3]]
+        for _ in range(sub):  # semi-implicit Euler
+            qd += dt * (kp * (u - q) - kv * qd + load) / inertia
+            q += dt * qd
+    return q
+
+
+def test_softening_makes_a_stiff_servo_deflect_as_the_nominal_one():
+    cfg = StiffnessConfig(soften_margin=0.2)
+    est = StiffnessEstimator(cfg, 50.0, TS, 5, 52.0)
+    est.stiffness = 200.0  # as if estimated
+    assert est.effective == pytest.approx(60.0)
+    load = 1.2  # N m
+    q = _servo_under_load(200.0, 1.5, load, est)
+    assert q == pytest.approx(load / 60.0, rel=1e-3)  # the nominal (1 + margin) compliance
+    est.stiffness = 55.0  # within the margin: nothing changes
+    assert est.effective == 55.0
+    assert _servo_under_load(55.0, 1.5, load, est) == pytest.approx(load / 55.0, rel=1e-3)
+    off = StiffnessEstimator(StiffnessConfig(soften=False), 50.0, TS, 5, 52.0)
+    off.stiffness = 200.0
+    assert off.effective == 200.0
+    assert _servo_under_load(200.0, 1.5, load, off) == pytest.approx(load / 200.0, rel=1e-3)

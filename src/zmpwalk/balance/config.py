@@ -214,7 +214,7 @@ class StiffnessConfig:
         "deflection back into the leg targets so the servos act as the nominal stiffness (K4)",
     )  # fmt: skip
     soften_margin: float = param(
-        0.2, ge=0.0, le=10.0,
+        0.3, ge=0.0, le=10.0,
         doc="soften only a robot estimated stiffer than balance.joint_stiffness by more than "
         "this share, down to that (the estimate is 7-20 % high on the simulated robots)",
     )  # fmt: skip
