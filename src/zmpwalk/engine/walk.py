@@ -497,10 +497,10 @@ class WalkEngine:
         q_cmd = sol.q
         if self.balance is not None:
             q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
-        if self.stiffness is not None:  # a stiffer robot acts as the nominal one (K4)
-            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
         if self.stabilizer.enabled:
             q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.stiffness is not None:  # a stiffer robot acts as the nominal one (K4)
+            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
         if self.rate_limiter is not None:
             q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
