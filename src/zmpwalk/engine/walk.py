@@ -18,9 +18,10 @@ Each tick ``k``:
    correction (section VI); the balance layer (:mod:`zmpwalk.balance`, on by default) turns the
    posture into joint targets realising the planned ZMP plus its capture-point feedback on the
    estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
-   add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`,
-   off by default), optionally keep the targets within the servos' speed limits
-   (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
+   add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`),
+   make a robot stiffer than the nominal one act as it (:mod:`zmpwalk.balance.stiffness`, the
+   servo stiffness estimated every tick), optionally keep the targets within the servos' speed
+   limits (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
    frame and the balance layer's per-leg loads change continuously across the changes of
    support (:mod:`zmpwalk.engine.transitions`).
 
@@ -319,6 +320,28 @@ class WalkEngine:
             q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
 
+    def _estimate_stiffness(self, frame) -> None:
+        """Feed the servo-stiffness estimate (eqs. K1-K3) and give the layer's load feedforward
+        the stiffness the robot shows (:mod:`zmpwalk.balance.stiffness`)."""
+        if self.stiffness is None:
+            return
+        self.stiffness.update(
+            frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
+            (frame.cop_left, frame.cop_right),
+        )  # fmt: skip
+        self.balance.stiffness = self.stiffness.effective
+
+    def _servo_targets(self, q_cmd, frame, support, swing) -> np.ndarray:
+        """The targets sent: the ankle stabilizer's IMU feedback, the softening of a robot
+        stiffer than the nominal one (K4), the servos' speed limits (each when enabled)."""
+        if self.stabilizer.enabled:
+            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.stiffness is not None:
+            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
+        if self.rate_limiter is not None:
+            q_cmd = self.rate_limiter.limit(q_cmd, swing=swing)
+        return q_cmd
+
     def _swing_frame(self, frame, fs, fs_next):
         """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
 
@@ -449,12 +472,7 @@ class WalkEngine:
             com_enc = com_level + off
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
-        if self.stiffness is not None:  # the load feedforward's stiffness (eqs. K1-K3)
-            self.stiffness.update(
-                frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
-                (frame.cop_left, frame.cop_right),
-            )  # fmt: skip
-            self.balance.stiffness = self.stiffness.effective
+        self._estimate_stiffness(frame)
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -497,12 +515,7 @@ class WalkEngine:
         q_cmd = sol.q
         if self.balance is not None:
             q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
-        if self.stabilizer.enabled:
-            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
-        if self.stiffness is not None:  # a stiffer robot acts as the nominal one (K4)
-            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
-        if self.rate_limiter is not None:
-            q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
+        q_cmd = self._servo_targets(q_cmd, frame, support, fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
         self._q_sent = q_cmd
