@@ -122,17 +122,18 @@ def test_no_estimate_without_single_support_and_prior_without_data():
 
 @pytest.mark.slow
 def test_stiff_robot_walk_estimates_its_stiffness_and_tracks(tmp_path):
-    """kp 100 (twice the nominal): the estimate lands within 30 % and the lateral tracking
-    stays within the issue's 20 mm (26 mm with the nominal stiffness assumed)."""
+    """kp 200 (four times the nominal): the estimate lands within 30 % and, softened to the
+    nominal robot, the walk tracks within the issue's 20 mm on both axes (without the estimate:
+    45 / 23 mm on this walk)."""
     from zmpwalk.config import Config, config_from_mapping, config_to_mapping
     from zmpwalk.engine.run import run_walk
 
     data = config_to_mapping(Config())
     data["engine"].update(controller="lmpc-constrained", speed=0.14, steps=10)
-    data["robot"]["servo_kp"] = 100.0
+    data["robot"]["servo_kp"] = 200.0
     m = run_walk(config_from_mapping(data), tmp_path, progress=False, plots=False)
     assert not m["fell"]
-    assert m["stiffness_estimate"] == pytest.approx(100.0, rel=0.3)
+    assert m["stiffness_estimate"] == pytest.approx(200.0, rel=0.3)
     assert m["zmp_rmse_m"]["y"] < 0.020 and m["zmp_rmse_m"]["x"] < 0.020
 
 
