@@ -39,7 +39,7 @@ import numpy as np
 from zmpwalk.balance import stepping
 from zmpwalk.gait.footsteps import Footstep, clip_to_reachable
 
-__all__ = ["choose_touchdown", "SwingWarp", "StepClock", "step_room"]
+__all__ = ["choose_touchdown", "SwingWarp", "StepClock", "step_room", "retime_swing"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -163,3 +163,36 @@ def choose_touchdown(
         if best_key is None or key < best_key:
             best, best_key = n, key
     return int(ticks[-1]) if best is None else int(best)
+
+
+def retime_swing(clock, layer, cfg, step, k, tick, phase, base, elapsed, foot) -> int:
+    """Re-time swing ``step`` (a :class:`~zmpwalk.gait.plan.Step`) after a push (T4): ``clock``
+    the walk's :class:`StepClock`, ``layer`` its :class:`~zmpwalk.balance.layer.BalanceLayer`,
+    ``cfg`` the whole configuration; now plan tick ``k``, real tick ``tick``, swing ``phase``,
+    the landing ``base`` before any balance correction, ``elapsed`` real ticks since lift-off,
+    the foot at ``foot`` (2,). Returns the plan tick to go on from."""
+    bal, gait, ts = cfg.balance, cfg.gait, cfg.model.ts
+    state = layer.timing_state() if phase <= bal.step_freeze else None
+    if state is None:
+        return k
+    e, reach, axes = state
+    e = np.where(axes, e, 0.0)
+    inward = None if bal.step_inward else layer.inward()
+    room = step_room(step.support, base, np.sign(e), bal.step_max, gait, inward)
+    catch, later = room.copy(), np.zeros(2)
+    if inward is not None:  # towards the support foot: the other foot's outward step
+        axis = int(np.argmax(np.abs(inward)))
+        if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
+            catch[axis] = min(bal.step_max, gait.max_feet_separation - gait.feet_separation)
+            later[axis] = gait.double_support_s + bal.timing_min_single_s
+    planned = clock.remaining(k, step.ss_end)
+    lo = max(round(bal.timing_min_left_s / ts), round(bal.timing_min_single_s / ts) - elapsed)
+    hi = max(round(bal.timing_max_single_s / ts) - elapsed, planned)
+    n = choose_touchdown(
+        e, reach, np.full(2, bal.step_margin), bal.timing_room * room, bal.timing_room * catch,
+        later, layer.omega, range(max(min(lo, planned), 1), hi + 1), planned, ts, foot,
+        np.array([base.x, base.y]), bal.timing_foot_speed,
+    )  # fmt: skip
+    if abs(n - planned) < 2:  # no churn for a tick
+        return k
+    return clock.retime(step.index, k, tick, phase, step.ss_end, n)

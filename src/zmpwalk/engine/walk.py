@@ -18,9 +18,10 @@ Each tick ``k``:
    correction (section VI); the balance layer (:mod:`zmpwalk.balance`, on by default) turns the
    posture into joint targets realising the planned ZMP plus its capture-point feedback on the
    estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
-   add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`,
-   off by default), optionally keep the targets within the servos' speed limits
-   (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
+   add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`),
+   make a robot stiffer than the nominal one act as it (:mod:`zmpwalk.balance.stiffness`, the
+   servo stiffness estimated every tick), optionally keep the targets within the servos' speed
+   limits (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
    frame and the balance layer's per-leg loads change continuously across the changes of
    support (:mod:`zmpwalk.engine.transitions`).
 
@@ -38,7 +39,8 @@ import numpy as np
 
 from zmpwalk.balance import BalanceLayer
 from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, step_phase
-from zmpwalk.balance.timing import StepClock, choose_touchdown, step_room
+from zmpwalk.balance.stiffness import StiffnessEstimator
+from zmpwalk.balance.timing import StepClock, retime_swing
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
@@ -68,6 +70,9 @@ from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
 __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
 
+
+
+_SOFTENED = np.concatenate([nao.LEG_INDEX[s] for s in nao.SIDES])  # the leg joints (K4)
 
 
 def _step_at(plan, k: int):
@@ -194,6 +199,13 @@ class WalkEngine:
                 cfg.repetitive, cfg.plant, cfg.model.com_height, cfg.model.gravity, cfg.model.ts
             )
         self._fsr_delay = cfg.estimation.fsr_delay_samples
+        self.stiffness = None  # the servo stiffness estimate the load feedforward uses (K1-K3)
+        self._q_sent = None  # the joint targets commanded last tick
+        if self.balance is not None and cfg.stiffness.enabled:
+            self.stiffness = StiffnessEstimator(
+                cfg.stiffness, cfg.balance.joint_stiffness, cfg.model.ts, self._fsr_delay,
+                self.body.total_mass * cfg.model.gravity,
+            )  # fmt: skip
 
     @property
     def plan(self):
@@ -268,41 +280,18 @@ class WalkEngine:
                 self.balance.applied = np.array([target.x - first.x, target.y - first.y])
 
     def _retime(self, k: int, fs) -> int:
-        """Step timing (``balance.step_timing``, :mod:`zmpwalk.balance.timing`, T4): land the
-        swing sooner or later when that catches the capture point better; returns the plan
-        tick to go on from (``self.k`` moves with it)."""
+        """Step timing (``balance.step_timing``, :func:`~zmpwalk.balance.timing.retime_swing`):
+        land the swing sooner or later when that catches the capture point better; returns the
+        plan tick to go on from (``self.k`` moves with it)."""
         st = self.plan.steps[fs.step_index]
         if self._swing_began[0] != st.index:
             self._swing_began = (st.index, self.ticks)
-        bal, cfg, gait, ts = self.balance, self.cfg.balance, self.cfg.gait, self.cfg.model.ts
         phase = self.clock.phase(st.index, self.ticks, fs.swing_phase)
-        state = bal.timing_state() if phase <= cfg.step_freeze else None
-        if state is None:
-            return k
-        e, reach, axes = state
-        e = np.where(axes, e, 0.0)
         base = self._uncorrected[1] if self._uncorrected[0] == st.index else st.target
-        inward = None if cfg.step_inward else bal.inward()
-        room = step_room(st.support, base, np.sign(e), cfg.step_max, gait, inward)
-        catch, later = room.copy(), np.zeros(2)
-        if inward is not None:  # towards the support foot: the other foot's outward step
-            axis = int(np.argmax(np.abs(inward)))
-            if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
-                catch[axis] = min(cfg.step_max, gait.max_feet_separation - gait.feet_separation)
-                later[axis] = gait.double_support_s + cfg.timing_min_single_s
-        elapsed = self.ticks - self._swing_began[1]
-        planned = self.clock.remaining(k, st.ss_end)
-        lo = max(round(cfg.timing_min_left_s / ts), round(cfg.timing_min_single_s / ts) - elapsed)
-        hi = max(round(cfg.timing_max_single_s / ts) - elapsed, planned)
-        ticks = range(max(min(lo, planned), 1), hi + 1)
-        n = choose_touchdown(
-            e, reach, np.full(2, cfg.step_margin), cfg.timing_room * room, cfg.timing_room * catch,
-            later, bal.omega, ticks, planned, ts, fs.trajectory.matrix(phase)[:2, 3],
-            np.array([base.x, base.y]), cfg.timing_foot_speed,
+        self.k = retime_swing(
+            self.clock, self.balance, self.cfg, st, k, self.ticks, phase, base,
+            self.ticks - self._swing_began[1], fs.trajectory.matrix(phase)[:2, 3],
         )  # fmt: skip
-        if abs(n - planned) < 2:  # no churn for a tick
-            return k
-        self.k = self.clock.retime(st.index, k, self.ticks, phase, st.ss_end, n)
         return self.k
 
     def _next_foot_state(self):
@@ -363,6 +352,28 @@ class WalkEngine:
         return self.balance.apply(
             q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
+
+    def _estimate_stiffness(self, frame) -> None:
+        """Feed the servo-stiffness estimate (eqs. K1-K3) and give the layer's load feedforward
+        the stiffness the robot shows (:mod:`zmpwalk.balance.stiffness`)."""
+        if self.stiffness is None:
+            return
+        self.stiffness.update(
+            frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
+            (frame.cop_left, frame.cop_right),
+        )  # fmt: skip
+        self.balance.stiffness = self.stiffness.effective
+
+    def _servo_targets(self, q_cmd, frame, support, swing) -> np.ndarray:
+        """The targets sent: the ankle stabilizer's IMU feedback, the softening of a robot
+        stiffer than the nominal one (K4), the servos' speed limits (each when enabled)."""
+        if self.stabilizer.enabled:
+            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.stiffness is not None:
+            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
+        if self.rate_limiter is not None:
+            q_cmd = self.rate_limiter.limit(q_cmd, swing=swing)
+        return q_cmd
 
     def _swing_frame(self, frame, fs, fs_next):
         """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
@@ -497,6 +508,7 @@ class WalkEngine:
             com_enc = com_level + off
             zmp_meas = frame.zmp[:2] + off
         odom = self.odometry.torso(frame)
+        self._estimate_stiffness(frame)
         # --- estimation and control
         x_est = self.estimator.state
         zmp_est = self.estimator.zmp
@@ -538,12 +550,10 @@ class WalkEngine:
         q_cmd = sol.q
         if self.balance is not None:
             q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
-        if self.stabilizer.enabled:
-            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
-        if self.rate_limiter is not None:
-            q_cmd = self.rate_limiter.limit(q_cmd, swing=fs_next.swing_side)
+        q_cmd = self._servo_targets(q_cmd, frame, support, fs_next.swing_side)
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
         robot.command(q_cmd)
+        self._q_sent = q_cmd
         robot.step()
         t_real = self.ticks * self.model.ts
         self.k += self.clock.advance()
@@ -571,4 +581,5 @@ class WalkEngine:
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
+            stiffness_est=math.nan if self.stiffness is None else self.stiffness.stiffness,
         )  # fmt: skip
