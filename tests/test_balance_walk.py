@@ -115,23 +115,18 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     assert m["fell"]
 
 
-def _mid_single_support(cfg) -> float:
-    """Start of a 0.1 s push centred in step 5's single support (as benchmarks/pushes.py)."""
+def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
+    """2.2 N s to the right (issue 12's target) in the double support after step 5, before the
+    right foot swings (preview control, as benchmarks/pushes.py): the default walk re-times
+    that swing (balance/timing.py) and survives; with the step timing off it falls
+    (docs/walking.md, "Step timing")."""
+    cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
     gait = cfg.gait
     start = gait.initial_stand_s + gait.initial_shift_s + 4 * gait.step_period_s
-    return start + 0.5 * gait.single_support_s - 0.05
-
-
-def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
-    """2.2 N s to the left (issue 12's target) in the middle of step 5's right single support,
-    towards the swing foot, which is sent out by the step rule late in its swing: the default
-    walk (the step timing gives the foot the time to get there, balance/timing.py) survives
-    it; with the step timing off it falls (benchmarks/pushes.py, docs/walking.md "Step
-    timing")."""
-    cfg = _cfg(engine={"steps": 10}, repetitive=True)
-    push = Push(start=_mid_single_support(cfg), duration=0.1, force=(0.0, 22.0, 0.0))
+    push = Push(start=start + gait.single_support_s, duration=0.1, force=(0.0, -22.0, 0.0))
     m = run_walk(cfg, tmp_path / "timed", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    off = _cfg(engine={"steps": 10}, repetitive=True, balance={"step_timing": False})
+    off = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
+               balance={"step_timing": False})  # fmt: skip
     m = run_walk(off, tmp_path / "untimed", pushes=[push], progress=False, plots=False)
     assert m["fell"]
