@@ -139,7 +139,7 @@ class BalanceConfig:
         "y", choices=("x", "y", "xy"),
         doc="step timing: the axes whose capture-point deviation may re-time a swing (with "
         "the gyro damping the ankles and the landing place catch the sagittal pushes; "
-        "docs/walking.md, \"Step timing\": 19 of 24 push cells with y, 15 with xy)",
+        "docs/walking.md, \"Step timing\")",
     )  # fmt: skip
     timing_excess: float = param(
         0.03, ge=0.0, le=0.3,
