@@ -154,13 +154,14 @@ class StiffnessEstimator:
         return self.nominal * (1.0 + self.cfg.soften_margin)
 
     def soften(self, q_target: np.ndarray, q_meas: np.ndarray, joints) -> np.ndarray:
-        """Joint targets (26,) that make a stiffer servo behave like the nominal one (K4):
+        """Joint targets (26,) that make a stiffer servo behave like the nominal one (K4; a new
+        array, or ``q_target`` itself when nothing is softened):
         ``q_target + g (q_meas - q_target)`` on ``joints`` with ``g = 1 - kp_nominal / kp_hat``
         (0 when the robot is not stiffer than the nominal). A servo ``kp (u - q)`` then holds a
         load ``tau`` at ``q - q_target = tau / kp_nominal``, as the layer was designed for."""
-        out = np.array(q_target, dtype=float)
         if not self.cfg.soften or self.stiffness <= self._softened:
-            return out
+            return q_target
+        out = np.array(q_target, dtype=float)
         g = 1.0 - self._softened / self.stiffness
         q_meas = np.asarray(q_meas, dtype=float)
         out[joints] += g * (q_meas[joints] - out[joints])

@@ -165,16 +165,15 @@ def choose_touchdown(
     return int(ticks[-1]) if best is None else int(best)
 
 
-def retime_swing(clock, layer, cfg, step, k, tick, phase, base, elapsed, foot) -> int:
+def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, foot) -> int:
     """Re-time swing ``step`` (a :class:`~zmpwalk.gait.plan.Step`) after a push (T4): ``clock``
     the walk's :class:`StepClock`, ``layer`` its :class:`~zmpwalk.balance.layer.BalanceLayer`,
-    ``cfg`` the whole configuration; now plan tick ``k``, real tick ``tick``, swing ``phase``,
-    the landing ``base`` before any balance correction, ``elapsed`` real ticks since lift-off,
-    the foot at ``foot`` (2,). Returns the plan tick to go on from."""
+    ``cfg`` the whole configuration, ``state`` the layer's
+    :meth:`~zmpwalk.balance.layer.BalanceLayer.timing_state` (not None: an axis asks for a
+    step); now plan tick ``k``, real tick ``tick``, swing ``phase``, the landing ``base``
+    before any balance correction, ``elapsed`` real ticks since lift-off, the foot at ``foot``
+    (2,). Returns the plan tick to go on from."""
     bal, gait, ts = cfg.balance, cfg.gait, cfg.model.ts
-    state = layer.timing_state() if phase <= bal.step_freeze else None
-    if state is None:
-        return k
     e, reach, axes = state
     e = np.where(axes, e, 0.0)
     inward = None if bal.step_inward else layer.inward()

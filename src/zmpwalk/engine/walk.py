@@ -287,9 +287,14 @@ class WalkEngine:
         if self._swing_began[0] != st.index:
             self._swing_began = (st.index, self.ticks)
         phase = self.clock.phase(st.index, self.ticks, fs.swing_phase)
+        if phase > self.cfg.balance.step_freeze:
+            return k
+        state = self.balance.timing_state()
+        if state is None:  # no axis asks for a step: nothing to re-time (the usual tick)
+            return k
         base = self._uncorrected[1] if self._uncorrected[0] == st.index else st.target
         self.k = retime_swing(
-            self.clock, self.balance, self.cfg, st, k, self.ticks, phase, base,
+            self.clock, self.balance, self.cfg, state, st, k, self.ticks, phase, base,
             self.ticks - self._swing_began[1], fs.trajectory.matrix(phase)[:2, 3],
         )  # fmt: skip
         return self.k
