@@ -106,3 +106,43 @@ def test_step_room_is_what_the_nao_step_limits_leave():
     assert room[1] == 0.0
     room = timing.step_room(support, target, np.array([1.0, -1.0]), 0.06, gait)
     assert room[1] == pytest.approx(0.112 - gait.min_feet_separation)
+
+
+def _retime_after(e, inward_mode: str) -> tuple[int, timing.StepClock]:
+    """retime_swing on swing 3 (support right foot, plan ticks to touchdown 130, now plan and
+    real tick 110, 10 ticks after lift-off) with the layer's deviation ``e`` on the y axis;
+    returns (real ticks to the touchdown after it, the clock)."""
+    from types import SimpleNamespace
+
+    from zmpwalk.config import Config, config_from_mapping, config_to_mapping
+
+    data = config_to_mapping(Config())
+    data["balance"]["timing_inward"] = inward_mode
+    cfg = config_from_mapping(data)
+    support = Footstep(0.0, -0.056, 0.0, "right")
+    base = Footstep(0.05, 0.056, 0.0, "left")
+    step = SimpleNamespace(index=3, support=support, ss_end=130)
+    layer = SimpleNamespace(inward=lambda: np.array([0.0, -1.0]), omega=OMEGA)
+    state = (np.array([0.0, e]), np.array([0.03, 0.02]), np.array([False, True]))
+    clock = timing.StepClock()
+    k = timing.retime_swing(clock, layer, cfg, state, step, 110, 110, 0.33, base, 10,
+                            np.array([0.03, 0.056]))  # fmt: skip
+    return clock.remaining(k, 130), clock
+
+
+@pytest.mark.parametrize("mode", ["hold", "early"])
+def test_a_push_towards_the_support_foot_holds_or_lands_early(mode):
+    """Towards the support foot (y < 0 here): 'hold' keeps the single support
+    timing_hold_single_s long from lift-off (0.5 s: 50 - 10 ticks from now, the plan clock held
+    for the 20 beyond the planned touchdown); 'early' lands at the earliest allowed touchdown
+    (timing_min_single_s 0.2 s from lift-off, i.e. 10 ticks from now)."""
+    left, clock = _retime_after(-0.08, mode)
+    if mode == "hold":
+        assert left == 40 and clock.hold == 20
+    else:
+        assert left == 10 and clock.hold == 0 and clock.skipped == 10
+
+
+def test_a_push_away_from_the_support_foot_is_timed_the_same_either_way():
+    """The hold is only for pushes towards the support foot: outward, both modes agree."""
+    assert _retime_after(0.08, "hold")[0] == _retime_after(0.08, "early")[0]

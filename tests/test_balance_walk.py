@@ -130,3 +130,27 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
                balance={"step_timing": False})  # fmt: skip
     m = run_walk(off, tmp_path / "untimed", pushes=[push], progress=False, plots=False)
     assert m["fell"]
+
+
+def test_push_towards_the_support_foot_survived_by_holding_the_single_support(tmp_path):
+    """2.2 N s to the right in the middle of the fifth step's single support on the right
+    foot (preview control, as benchmarks/pushes.py): the swing foot may not cross, the default
+    (``timing_inward = "hold"``) keeps the single support while the right ankle holds the
+    capture point and survives; landing the swing foot early for a two-step recovery
+    (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md,
+    "Step timing")."""
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
+    eng, ts = cfg.engine, cfg.model.ts
+    plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
+    step = plan.steps[4]
+    assert step.support.side == "right"
+    start = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
+    push = Push(start=start, duration=0.1, force=(0.0, -22.0, 0.0))
+    m = run_walk(cfg, tmp_path / "hold", pushes=[push], progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 10
+    early = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
+                 balance={"timing_inward": "early"})  # fmt: skip
+    m = run_walk(early, tmp_path / "early", pushes=[push], progress=False, plots=False)
+    assert m["fell"]

@@ -133,7 +133,20 @@ class BalanceConfig:
         doc="re-time the swing after a push: the touchdown (sooner or later, within "
         "timing_min/max_single_s) whose landing, within NAO's step limits and reachable at "
         "timing_foot_speed, catches the capture point best (balance/timing.py, T4); pushes "
-        "towards the support foot land the swing foot early for the other foot's outward step",
+        "towards the support foot: timing_inward",
+    )  # fmt: skip
+    timing_inward: str = param(
+        "hold", choices=("hold", "early"),
+        doc="step timing, a push towards the support foot (the swing foot may not cross it): "
+        "'hold' keeps the single support for timing_hold_single_s while the support ankle "
+        "holds the capture point at the sole's outer edge (loading the inner foot would drive "
+        "it outward); 'early' lands the swing foot as early as allowed for the other foot's "
+        "outward step (the two-step recovery; docs/walking.md, \"Step timing\")",
+    )  # fmt: skip
+    timing_hold_single_s: float = param(
+        0.5, gt=0.0, le=2.0,
+        doc="step timing: the single support's length when timing_inward = 'hold' [s] (the "
+        "planned one is gait.single_support_s)",
     )  # fmt: skip
     timing_axes: str = param(
         "y", choices=("x", "y", "xy"),

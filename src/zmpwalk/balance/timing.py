@@ -18,16 +18,21 @@ next ankle absorbs (``step_margin``):
 (:func:`step_room`), ``later`` how long after this touchdown that landing comes: 0 for this
 swing's own landing; for a push towards the support foot (the swing foot may not cross in front
 of it) the other foot's outward step, ``later`` = its double and shortest single support: the
-two-step recovery, landing the swing foot early so the outward step comes sooner. Chosen is the
+two-step recovery, landing the swing foot early so the outward step comes sooner
+(``timing_inward = "early"``). By default (``"hold"``) such a push instead keeps the single
+support ``timing_hold_single_s`` long: the support ankle holds the capture point at the sole's
+outer edge, and moving the weight onto the inner foot first (which the outward step needs)
+would drive it outward at ``omega`` times its distance from that foot. Chosen is the
 touchdown that leaves least uncaught among those the foot can reach at the mean speed
 ``timing_foot_speed`` (its landing being this swing's share, within ``room``), the nearest to
 the planned touchdown on ties; a foot sent far gets a longer swing when it needs it.
 
 The plan is not rebuilt: in single support the reference ZMP and the support rectangle are
 constant, so leaving out ``n`` ticks of the single support (or holding the plan clock for
-``n`` ticks) is the plan re-timed exactly. :class:`StepClock` keeps the walk's plan clock
-ahead of (or behind) real time from then on and maps the rest of the swing onto its new
-duration (the foot keeps its place on the swing trajectory; no jump).
+``n`` ticks) re-times the plan's reference exactly (the controllers' preview window is not
+lengthened: it shows the double support at the planned time). :class:`StepClock` keeps the
+walk's plan clock ahead of (or behind) real time from then on and maps the rest of the swing
+onto its new duration (the foot keeps its place on the swing trajectory; no jump).
 """
 
 from __future__ import annotations
@@ -179,12 +184,15 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
     inward = None if bal.step_inward else layer.inward()
     room = step_room(step.support, base, np.sign(e), bal.step_max, gait, inward)
     catch, later = room.copy(), np.zeros(2)
-    if inward is not None:  # towards the support foot: the other foot's outward step
+    planned = clock.remaining(k, step.ss_end)
+    if inward is not None:  # towards the support foot: hold, or the other foot's outward step
         axis = int(np.argmax(np.abs(inward)))
         if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
+            if bal.timing_inward == "hold":
+                n = max(round(bal.timing_hold_single_s / ts) - elapsed, planned)
+                return _land_in(clock, step, k, tick, phase, planned, n)
             catch[axis] = min(bal.step_max, gait.max_feet_separation - gait.feet_separation)
             later[axis] = gait.double_support_s + bal.timing_min_single_s
-    planned = clock.remaining(k, step.ss_end)
     lo = max(round(bal.timing_min_left_s / ts), round(bal.timing_min_single_s / ts) - elapsed)
     hi = max(round(bal.timing_max_single_s / ts) - elapsed, planned)
     n = choose_touchdown(
@@ -192,6 +200,12 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
         later, layer.omega, range(max(min(lo, planned), 1), hi + 1), planned, ts, foot,
         np.array([base.x, base.y]), bal.timing_foot_speed,
     )  # fmt: skip
+    return _land_in(clock, step, k, tick, phase, planned, n)
+
+
+def _land_in(clock, step, k: int, tick: int, phase: float, planned: int, n: int) -> int:
+    """Swing ``step`` lands ``n`` real ticks from now (``planned``: as it stands); returns the
+    plan tick to go on from."""
     if abs(n - planned) < 2:  # no churn for a tick
         return k
     return clock.retime(step.index, k, tick, phase, step.ss_end, n)

@@ -127,9 +127,10 @@ class GaitConfig:
         "before the landing foot is down and anchored walks fell 3/3; docs/walking.md)",
     )
     anchor_gate_m: float = param(
-        0.03, gt=0.0, le=0.5,
+        0.06, gt=0.0, le=0.5,
         doc="a measured support foot farther than this from the plan is not trusted (a foot "
-        "not yet down at the change of support): the plan keeps it and odometry assumes it [m]",
+        "not yet down at the change of support): the plan keeps it and odometry assumes it [m] "
+        "(a pushed step landing 3-6 cm short is trusted: docs/walking.md, \"Step timing\")",
     )  # fmt: skip
     anchor_gate_rad: float = param(
         0.15, gt=0.0, le=1.0, doc="the same gate on the support foot's yaw [rad]"
