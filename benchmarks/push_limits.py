@@ -154,8 +154,10 @@ def main(argv=None) -> int:
          "cells": results}, indent=1) + "\n")  # fmt: skip
     print(f"mass {mass:.3f} kg, roll inertia {inertia:.4f} kg m^2, push {above * 100:.1f} cm "
           "above the CoM")  # fmt: skip
-    print("| controller | direction | phase | CoM inside the edge [mm] | CoM velocity out "
-          "[m/s] | LIP bound [N s] | rigid-body bound [N s] |")
+    print(
+        "| controller | direction | phase | CoM inside the edge [mm] | CoM velocity out "
+        "[m/s] | LIP bound [N s] | rigid-body bound [N s] |"
+    )
     print("|---|---|---|---|---|---|---|")
     for r in results:
         print(f"| {r['controller']} | {r['direction']} | {r['phase']} | "

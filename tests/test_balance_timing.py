@@ -108,7 +108,7 @@ def test_step_room_is_what_the_nao_step_limits_leave():
     assert room[1] == pytest.approx(0.112 - gait.min_feet_separation)
 
 
-def _retime_after(e, inward_mode: str) -> tuple[int, timing.StepClock]:
+def _retime_after(e, inward_mode: str, controller="lmpc-constrained"):
     """retime_swing on swing 3 (support right foot, plan ticks to touchdown 130, now plan and
     real tick 110, 10 ticks after lift-off) with the layer's deviation ``e`` on the y axis;
     returns (real ticks to the touchdown after it, the clock)."""
@@ -118,6 +118,7 @@ def _retime_after(e, inward_mode: str) -> tuple[int, timing.StepClock]:
 
     data = config_to_mapping(Config())
     data["balance"]["timing_inward"] = inward_mode
+    data["engine"]["controller"] = controller
     cfg = config_from_mapping(data)
     support = Footstep(0.0, -0.056, 0.0, "right")
     base = Footstep(0.05, 0.056, 0.0, "left")
@@ -146,3 +147,9 @@ def test_a_push_towards_the_support_foot_holds_or_lands_early(mode):
 def test_a_push_away_from_the_support_foot_is_timed_the_same_either_way():
     """The hold is only for pushes towards the support foot: outward, both modes agree."""
     assert _retime_after(0.08, "hold")[0] == _retime_after(0.08, "early")[0]
+
+
+def test_auto_holds_under_preview_and_lands_early_under_the_lmpcs():
+    assert _retime_after(-0.08, "auto", "preview")[0] == _retime_after(-0.08, "hold")[0]
+    for controller in ("lmpc", "lmpc-constrained"):
+        assert _retime_after(-0.08, "auto", controller)[0] == _retime_after(-0.08, "early")[0]

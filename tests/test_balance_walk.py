@@ -135,7 +135,8 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
 def test_push_towards_the_support_foot_survived_by_holding_the_single_support(tmp_path):
     """2.2 N s to the right in the middle of the fifth step's single support on the right
     foot (preview control, as benchmarks/pushes.py): the swing foot may not cross, the default
-    (``timing_inward = "hold"``) keeps the single support while the right ankle holds the
+    (``timing_inward = "auto"``: hold under preview control) keeps the single support while the
+    right ankle holds the
     capture point and survives; landing the swing foot early for a two-step recovery
     (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md,
     "Step timing")."""

@@ -136,12 +136,14 @@ class BalanceConfig:
         "towards the support foot: timing_inward",
     )  # fmt: skip
     timing_inward: str = param(
-        "hold", choices=("hold", "early"),
+        "auto", choices=("auto", "hold", "early"),
         doc="step timing, a push towards the support foot (the swing foot may not cross it): "
         "'hold' keeps the single support for timing_hold_single_s while the support ankle "
         "holds the capture point at the sole's outer edge (loading the inner foot would drive "
         "it outward); 'early' lands the swing foot as early as allowed for the other foot's "
-        "outward step (the two-step recovery; docs/walking.md, \"Step timing\")",
+        "outward step (the two-step recovery); 'auto': hold under preview control, early "
+        "under the Laguerre LMPCs, whose plan cannot stay on a lengthened single support "
+        "(docs/walking.md, \"Step timing\")",
     )  # fmt: skip
     timing_hold_single_s: float = param(
         0.5, gt=0.0, le=2.0,

@@ -19,10 +19,11 @@ next ankle absorbs (``step_margin``):
 swing's own landing; for a push towards the support foot (the swing foot may not cross in front
 of it) the other foot's outward step, ``later`` = its double and shortest single support: the
 two-step recovery, landing the swing foot early so the outward step comes sooner
-(``timing_inward = "early"``). By default (``"hold"``) such a push instead keeps the single
-support ``timing_hold_single_s`` long: the support ankle holds the capture point at the sole's
-outer edge, and moving the weight onto the inner foot first (which the outward step needs)
-would drive it outward at ``omega`` times its distance from that foot. Chosen is the
+(``timing_inward = "early"``). With ``"hold"`` (the default under preview control,
+:func:`inward_mode`) such a push instead keeps the single support ``timing_hold_single_s``
+long: the support ankle holds the capture point at the sole's outer edge, and moving the weight
+onto the inner foot first (which the outward step needs) would drive it outward at ``omega``
+times its distance from that foot. Chosen is the
 touchdown that leaves least uncaught among those the foot can reach at the mean speed
 ``timing_foot_speed`` (its landing being this swing's share, within ``room``), the nearest to
 the planned touchdown on ties; a foot sent far gets a longer swing when it needs it.
@@ -44,7 +45,7 @@ import numpy as np
 from zmpwalk.balance import stepping
 from zmpwalk.gait.footsteps import Footstep, clip_to_reachable
 
-__all__ = ["choose_touchdown", "SwingWarp", "StepClock", "step_room", "retime_swing"]
+__all__ = ["choose_touchdown", "inward_mode", "SwingWarp", "StepClock", "step_room", "retime_swing"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,7 +189,7 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
     if inward is not None:  # towards the support foot: hold, or the other foot's outward step
         axis = int(np.argmax(np.abs(inward)))
         if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
-            if bal.timing_inward == "hold":
+            if inward_mode(bal.timing_inward, cfg.engine.controller) == "hold":
                 n = max(round(bal.timing_hold_single_s / ts) - elapsed, planned)
                 return _land_in(clock, step, k, tick, phase, planned, n)
             catch[axis] = min(bal.step_max, gait.max_feet_separation - gait.feet_separation)
@@ -201,6 +202,16 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
         np.array([base.x, base.y]), bal.timing_foot_speed,
     )  # fmt: skip
     return _land_in(clock, step, k, tick, phase, planned, n)
+
+
+def inward_mode(mode: str, controller: str) -> str:
+    """``balance.timing_inward`` for ``controller``: ``"auto"`` is ``"hold"`` under preview
+    control and ``"early"`` under the Laguerre LMPCs (their commanded capture point is
+    committed to the next foot by mid-swing: held on the support foot, the constrained QP has
+    no solution and the relaxed plan runs away)."""
+    if mode != "auto":
+        return mode
+    return "hold" if controller == "preview" else "early"
 
 
 def _land_in(clock, step, k: int, tick: int, phase: float, planned: int, n: int) -> int:
