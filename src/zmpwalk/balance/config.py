@@ -143,7 +143,7 @@ class BalanceConfig:
         "it outward); 'early' lands the swing foot as early as allowed for the other foot's "
         "outward step (the two-step recovery); 'auto': hold under preview control, early "
         "under the Laguerre LMPCs, whose plan cannot stay on a lengthened single support "
-        "(docs/walking.md, \"Step timing\")",
+        "(docs/walking.md, \"Pushes towards the support foot\")",
     )  # fmt: skip
     timing_hold_single_s: float = param(
         0.5, gt=0.0, le=2.0,

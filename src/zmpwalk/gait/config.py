@@ -130,7 +130,8 @@ class GaitConfig:
         0.06, gt=0.0, le=0.5,
         doc="a measured support foot farther than this from the plan is not trusted (a foot "
         "not yet down at the change of support): the plan keeps it and odometry assumes it [m] "
-        "(a pushed step landing 3-6 cm short is trusted: docs/walking.md, \"Step timing\")",
+        "(a pushed step landing 3-6 cm short is trusted: docs/walking.md, \"Pushes towards "
+        "the support foot\")",
     )  # fmt: skip
     anchor_gate_rad: float = param(
         0.15, gt=0.0, le=1.0, doc="the same gate on the support foot's yaw [rad]"
