@@ -2,14 +2,16 @@
 
 For each controller, direction (forward, backward, left, right) and phase of the pushed step
 (start of single support, middle of single support, the double support after it) the walk
-(default configuration, realistic sensors, seed 0, 10 steps) is pushed once with the target
-impulse of issue 12 (2.5 N s forward/backward, 2.2 N s sideways); if it survives, once more with
-``--step`` more, otherwise with ``--step`` less. Writes ``benchmarks/pushes.json`` and a Markdown
-table of the largest impulse survived (``<x`` = fell at every impulse tried, the smallest being
-``x``). About 1 minute per controller and direction on 2 cores::
+(default configuration, realistic sensors, seed 0 unless ``--seed``, 10 steps) is pushed once
+with the target impulse of issue 12 (2.5 N s forward/backward, 2.2 N s sideways); if it
+survives, once more with ``--step`` more, otherwise with ``--step`` less. Writes
+``benchmarks/pushes.json`` and a Markdown table of the largest impulse survived (``<x`` = fell
+at every impulse tried, the smallest being ``x``). About 1 minute per controller and direction
+on 2 cores::
 
     .venv/bin/python benchmarks/pushes.py [--controllers preview lmpc-constrained]
         [--feedback-gain 0] [--no-balance] [--directions forward left] [--config F.toml]
+        [--seed 1]
 
 ``--config`` starts from a TOML file's configuration (as ``zmpwalk walk --config``; the
 controller, speed and steps are still set here) to measure a variant.
@@ -67,6 +69,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--step", type=float, default=0.5, help="impulse increment [N s]")
     ap.add_argument("--config", default=None, help="TOML configuration to start from")
+    ap.add_argument("--seed", type=int, default=None, help="sensors.seed (default: the config's)")
     ap.add_argument("--out", default="benchmarks/pushes.json")
     args = ap.parse_args(argv)
     results = []
@@ -78,6 +81,8 @@ def main(argv=None) -> int:
             data["engine"]["feedback_gain"] = 0.05
         if args.feedback_gain is not None:
             data["engine"]["feedback_gain"] = args.feedback_gain
+        if args.seed is not None:
+            data["sensors"]["seed"] = args.seed
         cfg = config_from_mapping(data)
         for direction in args.directions:
             for phase, t in phase_times(cfg).items():
