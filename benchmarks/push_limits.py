@@ -56,16 +56,16 @@ def model_inertia() -> tuple[float, float, float]:
     m = load_model()
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    mass = m.body_mass
-    com = (mass[:, None] * d.xipos).sum(0) / mass.sum()
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")  # the floating base
+    com = d.subtree_com[torso]  # the whole robot's CoM
     inertia = 0.0
     for i in range(1, m.nbody):
         rot = d.ximat[i].reshape(3, 3)
-        body = rot @ np.diag(m.body_inertia[i]) @ rot.T
         r = d.xipos[i] - com
-        inertia += body[0, 0] + mass[i] * (r[1] ** 2 + r[2] ** 2)
-    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
-    return float(mass.sum()), float(inertia), float(d.xipos[torso][2] - com[2])
+        inertia += (rot @ np.diag(m.body_inertia[i]) @ rot.T)[0, 0]
+        inertia += m.body_mass[i] * (r[1] ** 2 + r[2] ** 2)
+    mass = m.body_subtreemass[torso]
+    return float(mass), float(inertia), float(d.xipos[torso][2] - com[2])
 
 
 def lip_limit(d: float, v: float, h: float, mass: float, g: float, dur: float) -> float:
