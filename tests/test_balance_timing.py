@@ -1,11 +1,13 @@
 """Step timing adjustment (balance/timing.py): the deadline (T1), the shortening (T2), the clock."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from zmpwalk.balance import timing
+from zmpwalk.config import Config, config_from_mapping, config_to_mapping
 from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.footsteps import Footstep
 
@@ -112,10 +114,6 @@ def _retime_after(e, inward_mode: str, controller="lmpc-constrained"):
     """retime_swing on swing 3 (support right foot, plan ticks to touchdown 130, now plan and
     real tick 110, 10 ticks after lift-off) with the layer's deviation ``e`` on the y axis;
     returns (real ticks to the touchdown after it, the clock)."""
-    from types import SimpleNamespace
-
-    from zmpwalk.config import Config, config_from_mapping, config_to_mapping
-
     data = config_to_mapping(Config())
     data["balance"]["timing_inward"] = inward_mode
     data["engine"]["controller"] = controller
