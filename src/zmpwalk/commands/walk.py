@@ -137,6 +137,19 @@ def _num(value, fmt: str, scale: float = 1.0, unit: str = "") -> str:
     return "n/a" if value is None else f"{value * scale:{fmt}}{unit}"
 
 
+def _continuous(m: dict) -> list[str]:
+    """The summary line of the time-integrated ZMP error, when the backend resolves it."""
+    cont = m.get("zmp_rmse_continuous_m") or {}
+    if cont.get("x") is None:
+        return []
+    within = m["zmp_within_period_rms_m"]
+    return [
+        f"                integrated over time x {_num(cont['x'], '.1f', 1e3)} mm, y "
+        f"{_num(cont['y'], '.1f', 1e3)} mm (ripple within a control period: x "
+        f"{_num(within['x'], '.1f', 1e3)}, y {_num(within['y'], '.1f', 1e3)} mm RMS)"
+    ]
+
+
 def _injected(pair: dict | None) -> str:
     if not pair or pair.get("x") is None or pair.get("y") is None:
         return ""
@@ -177,6 +190,7 @@ def format_summary(m: dict) -> str:
         f"  ZMP tracking  RMSE x {_num(rmse['x'], '.1f', 1e3)} mm, y {_num(rmse['y'], '.1f', 1e3)}"
         f" mm; max error {_num(err, '.1f', 1e3, ' mm')}; outside support "
         f"{_num(m['zmp_outside_support_fraction'], '.1f', 100, ' %')} of contact ticks",
+        *_continuous(m),
         f"  max |jerk|    x {_num(jerk['x'], '.3g')}, y {_num(jerk['y'], '.3g')} m/s^3",
         f"  bias estimate x {_num(bias['x'], '+.2f', 1e3)} mm, y {_num(bias['y'], '+.2f', 1e3)} mm"
         + _injected(m.get("bias_injected_m")),

@@ -26,6 +26,17 @@ before the fall time, all rows if the robot did not fall):
   itself does not move when a foot slips); ``zmp_max_error_m``: the largest planar norm of that
   error over the same rows. ``zmp_rmse_world_m``: the same against the plan's reference in the
   world frame, drift included.
+- ``zmp_rmse_continuous_m`` {x, y}: the same error integrated over time instead of sampled
+  once per control period (:func:`period_tracking`): the log's ``zmp_true`` is the ZMP at the
+  end of each period, one fixed phase of it, while within a period the ZMP ramps and rings
+  after each joint-target step (by +-4 mm on the default robot, +-15 mm in x with
+  ``robot.servo_kp = 200``: docs/walking.md "Sampled and continuous ZMP"). Per period: the
+  backend's ZMP at every physics step (``GroundTruth.zmp_period``, logged as
+  ``zmp_period_mean/std/ramp``), trapezoid-integrated, against the reference interpolated
+  linearly across the period. ``zmp_rmse_period_mean_m``: the RMSE of the period's mean ZMP
+  (what one period's targets placed, the ripple averaged out); ``zmp_within_period_rms_m``: RMS
+  of the ZMP's standard deviation within a period. ``None`` when the backend has no per-step
+  truth.
 - ``zmp_outside_support_fraction``: fraction of the upright in-contact rows whose TRUE ZMP lies
   more than :data:`OUTSIDE_MARGIN_M` (1 mm) outside the TRUE support polygon: the convex hull of
   the soles in contact (sole rectangles ``sole_length x sole_width``, 0.157 x 0.088 m, centred on
@@ -78,6 +89,8 @@ __all__ = [
     "SOLE_WIDTH",
     "CONTACT_FORCE_N",
     "OUTSIDE_MARGIN_M",
+    "period_squared_error",
+    "period_tracking",
     "BIAS_WINDOW_S",
     "distance_outside",
     "SupportCheck",
@@ -204,6 +217,47 @@ def zmp_tracking(ref_xy, true_xy) -> dict:
         "rmse": (float(rmse[0]), float(rmse[1])),
         "max": float(np.max(np.linalg.norm(err, axis=1))),
         "n": int(len(err)),
+    }
+
+
+def period_squared_error(mean, std, ramp, ref_start, ref_end):
+    """Time mean of the squared error ``(z - r)^2`` over one period, per axis, from the signal's
+    period moments (:func:`zmpwalk.engine.record.period_moments`) and a reference ``r`` linear
+    across the period from ``ref_start`` to ``ref_end``: with ``z = mean + dz`` and
+    ``r = r_mid + dr s`` (``s`` from -1/2 to 1/2, ``mean(s^2) = 1/12``),
+    ``(mean - r_mid)^2 + std^2 + (dr^2 - 2 dr ramp) / 12``."""
+    mean, std, ramp = (np.asarray(v, dtype=float) for v in (mean, std, ramp))
+    ref_start, ref_end = np.asarray(ref_start, dtype=float), np.asarray(ref_end, dtype=float)
+    mid, dr = 0.5 * (ref_start + ref_end), ref_end - ref_start
+    return (mean - mid) ** 2 + std**2 + (dr**2 - 2.0 * dr * ramp) / 12.0
+
+
+def period_tracking(log: Mapping, ref_names: tuple[str, str], ts: float, rows) -> dict:
+    """``zmp_rmse_continuous_m``, ``zmp_rmse_period_mean_m`` and ``zmp_within_period_rms_m``
+    of the module docstring over the log rows ``rows`` (bool mask), against the reference
+    columns ``ref_names`` (x, y) taken at each period's start (``t_truth - ts``) and end."""
+    keys = ("zmp_rmse_continuous_m", "zmp_rmse_period_mean_m", "zmp_within_period_rms_m")
+    none = dict.fromkeys(keys)
+    if COL.zmp_period_mean_x not in log:
+        return none
+
+    def cols(*names: str) -> np.ndarray:
+        return np.column_stack([np.asarray(log[n], dtype=float) for n in names])
+
+    t, t_truth = np.asarray(log[COL.t], float), np.asarray(log[COL.t_truth], float)
+    ref = cols(*ref_names)
+    r0, r1 = reference_at(t, ref, t_truth - ts), reference_at(t, ref, t_truth)
+    mean = cols(COL.zmp_period_mean_x, COL.zmp_period_mean_y)
+    std = cols(COL.zmp_period_std_x, COL.zmp_period_std_y)
+    ramp = cols(COL.zmp_period_ramp_x, COL.zmp_period_ramp_y)
+    ok = np.asarray(rows, dtype=bool) & np.all(np.isfinite(np.hstack([mean, std, ramp, r0, r1])), 1)
+    if not ok.any():
+        return none
+    sq = period_squared_error(mean[ok], std[ok], ramp[ok], r0[ok], r1[ok])
+    return {
+        keys[0]: _xy(np.sqrt(np.mean(sq, axis=0)).tolist()),
+        keys[1]: _xy(np.sqrt(np.mean((mean[ok] - 0.5 * (r0[ok] + r1[ok])) ** 2, axis=0)).tolist()),
+        keys[2]: _xy(np.sqrt(np.mean(std[ok] ** 2, axis=0)).tolist()),
     }
 
 
@@ -353,8 +407,10 @@ def summarize_walk(
             col(COL.t), np.column_stack([col(COL.zmp_ref_feet_x), col(COL.zmp_ref_feet_y)]), t_truth
         )
         tracking = zmp_tracking(ref[upright], true[upright])
+        ref_names = (COL.zmp_ref_feet_x, COL.zmp_ref_feet_y)
     else:
         tracking = tracking_world
+        ref_names = (COL.zmp_ref_x, COL.zmp_ref_y)
     outside = col(COL.zmp_outside)[upright]
     outside = outside[np.isfinite(outside)]
     jerk = np.column_stack([col(COL.jerk_x), col(COL.jerk_y)])[upright]
@@ -379,6 +435,7 @@ def summarize_walk(
         "zmp_rmse_m": _xy(tracking["rmse"]),
         "zmp_max_error_m": tracking["max"],
         "zmp_rmse_world_m": _xy(tracking_world["rmse"]),
+        **period_tracking(log, ref_names, ts, upright),
         "zmp_contact_ticks": tracking["n"],
         "zmp_outside_support_fraction": float(np.mean(outside)) if len(outside) else None,
         "max_abs_jerk": _xy(max_jerk),

@@ -21,7 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TickRecord", "COL", "LOG_COLUMNS", "ENGINE_COLUMNS", "TRUTH_COLUMNS", "TEXT_COLUMNS"]
+__all__ = [
+    "TickRecord", "COL", "LOG_COLUMNS", "ENGINE_COLUMNS", "TRUTH_COLUMNS", "TEXT_COLUMNS",
+    "period_moments", "period_weights",
+]  # fmt: skip
 
 NAN = math.nan
 
@@ -98,6 +101,13 @@ class TickRecord:
     com_offset_x: float = NAN  # the repetitive correction added to the commanded CoM (world)
     com_offset_y: float = NAN
     stiffness_est: float = NAN  # the balance layer's servo stiffness estimate [N m/rad] (eq. K3)
+    # truth over the control period that ended at t_truth (period_moments; NaN if unresolved)
+    zmp_period_mean_x: float = NAN  # truth: the true ZMP's time mean over the period
+    zmp_period_mean_y: float = NAN  # truth
+    zmp_period_std_x: float = NAN  # truth: its standard deviation within the period
+    zmp_period_std_y: float = NAN  # truth
+    zmp_period_ramp_x: float = NAN  # truth: its least-squares change across the period
+    zmp_period_ramp_y: float = NAN  # truth
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after
@@ -119,6 +129,11 @@ class TickRecord:
         self.bias_true_y = float(truth.fsr_zmp_bias[1])
         self.torso_x, self.torso_y = float(truth.torso_pos[0]), float(truth.torso_pos[1])
         self.torso_yaw = math.atan2(truth.torso_rot[1, 0], truth.torso_rot[0, 0])
+        if truth.zmp_period is not None:
+            mean, std, ramp = period_moments(truth.zmp_period)
+            self.zmp_period_mean_x, self.zmp_period_mean_y = float(mean[0]), float(mean[1])
+            self.zmp_period_std_x, self.zmp_period_std_y = float(std[0]), float(std[1])
+            self.zmp_period_ramp_x, self.zmp_period_ramp_y = float(ramp[0]), float(ramp[1])
         self._carry_reference_with_feet()
 
     def _carry_reference_with_feet(self) -> None:
@@ -141,10 +156,41 @@ class TickRecord:
         return dataclasses.astuple(self)
 
 
+def period_weights(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Trapezoid weights ``w`` (n + 1,) (sum 1) over ``n + 1`` equally spaced samples of one
+    period, both ends included, and the samples' place in the period ``s`` (n + 1,), from -1/2
+    at its start to +1/2 at its end."""
+    if n < 1:
+        raise ValueError(f"a period needs n >= 1 intervals, got {n!r}")
+    w = np.full(n + 1, 1.0 / n)
+    w[[0, -1]] *= 0.5
+    return w, np.linspace(-0.5, 0.5, n + 1)
+
+
+def period_moments(samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time mean, standard deviation and least-squares ramp of a signal sampled ``n + 1``
+    times across one period (rows: samples, both ends; columns: axes), trapezoid-integrated.
+
+    The ramp is the slope of the weighted least-squares line through the samples times the
+    period, ``sum w (z - mean) s / sum w s^2``: the line's change from the period's start to
+    its end. NaN columns when a sample is NaN. With them and a reference linear across the
+    period, :func:`zmpwalk.engine.metrics.period_squared_error` integrates the squared error.
+    """
+    z = np.asarray(samples, dtype=float)
+    if z.ndim != 2 or len(z) < 2:
+        raise ValueError(f"samples must be (n + 1, axes) with n >= 1, got shape {z.shape}")
+    w, s = period_weights(len(z) - 1)
+    mean = w @ z
+    dev = z - mean
+    std = np.sqrt(np.maximum(w @ dev**2, 0.0))
+    ramp = (w * s) @ dev / (w @ s**2)
+    return mean, std, ramp
+
+
 LOG_COLUMNS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TickRecord))
 _TRUTH_ONLY = (
     "zmp_true_", "com_true_", "foot_left_", "foot_right_", "torso_", "t_truth", "force_",
-    "zmp_outside", "zmp_ref_feet_", "bias_true_",
+    "zmp_outside", "zmp_ref_feet_", "bias_true_", "zmp_period_",
 )  # fmt: skip
 TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c.startswith(_TRUTH_ONLY))
 ENGINE_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c not in TRUTH_COLUMNS)

@@ -103,6 +103,12 @@ class GroundTruth:
             FSRs can express them), before the FSR delay: the measured ZMP carries it ``d`` ticks
             later. Zeros for ideal sensors. What the observer's bias state should converge to
             where the cart-table model is exact (eq. 39).
+        zmp_period: (n + 1, 2) the true ZMP (x, y) [m] at each physics step of the control
+            period that ended at ``t`` (``n`` physics steps per period): row 0 at its start,
+            already under this period's joint targets, row ``n`` = ``zmp[:2]``; NaN rows
+            without contact. ``None`` when the backend does not resolve the period (or before
+            the first period). ``zmp`` alone is one sample per period at a fixed phase: within
+            a period the ZMP ramps and rings after each target step (``docs/walking.md``).
     """
 
     t: float
@@ -122,6 +128,7 @@ class GroundTruth:
     foot_rot_left: np.ndarray
     foot_rot_right: np.ndarray
     fsr_zmp_bias: np.ndarray
+    zmp_period: np.ndarray | None = None
 
 
 class Robot(abc.ABC):

@@ -127,6 +127,9 @@ class MujocoNao(Robot):
         self._sole_site = {s: m.site(mjcf.SOLE_SITES[s]).id for s in SIDES}
         self._sole_ids = np.array([self._sole_site[s] for s in SIDES])
         self._ankle_bodies = np.array([m.body(nao.ANKLE_LINK[s]).id for s in SIDES])
+        ext = self.data.cfrc_ext  # row views (MjData's buffers live as long as the data)
+        self._ankle_ext = tuple(ext[int(b)] for b in self._ankle_bodies)
+        self._tree_com = self.data.subtree_com[self._torso]
         self._fsr_xy = [FSR_XY_IN_FOOT[s] for s in SIDES]
         self._zero2 = np.zeros(2)
         self._zero2.setflags(write=False)
@@ -188,6 +191,7 @@ class MujocoNao(Robot):
         self._fall_time: float | None = None
         self._sensor_model.reset()
         self._health.reset(d.xpos[self._torso], self._warning_counts())
+        self._period_zmp: np.ndarray | None = None  # no control period has run yet
         self._capture()
 
     def add_disturbance(self, push: Push) -> None:
@@ -279,26 +283,28 @@ class MujocoNao(Robot):
         flags = opt.disableflags
         opt.disableflags = flags | _SENSOR_BIT
         first = mujoco.mj_step if self._viewer is not None else mujoco.mj_step2
+        period_zmp = np.empty((n + 1, 2))
+        push_each = False
+        if self._disturbances:
+            t0 = d.time
+            t1 = t0 + self.cfg.control_dt - 0.5 * self.cfg.physics_dt
+            push_each = any(p.changes_within(t0, t1) for p in self._disturbances)
+            if not push_each:
+                self._apply_pushes(t0)
         try:
-            if self._disturbances:
-                t0 = d.time
-                t1 = t0 + self.cfg.control_dt - 0.5 * self.cfg.physics_dt
-                if any(p.changes_within(t0, t1) for p in self._disturbances):
+            for j in range(n):
+                if push_each:
                     self._apply_pushes(d.time)
-                    first(m, d)
-                    for _ in range(n - 1):
-                        self._apply_pushes(d.time)
-                        mujoco.mj_step(m, d)
-                else:
-                    self._apply_pushes(t0)
-                    first(m, d)
-                    mujoco.mj_step(m, d, n - 1)
-            else:
-                first(m, d)
-                mujoco.mj_step(m, d, n - 1)
+                (first if j == 0 else mujoco.mj_step)(m, d)
+                # the contact wrench of the state this physics step started from (under this
+                # period's targets); rnePostConstraint writes cfrc_ext only, not the state
+                mujoco.mj_rnePostConstraint(m, d)
+                period_zmp[j] = self._contact_zmp_xy()
         finally:
             opt.disableflags = flags
         mujoco.mj_forward(m, d)  # derived quantities (contacts, sensors) of the new state
+        period_zmp[n] = self._contact_zmp_xy()
+        self._period_zmp = period_zmp
         self._tick += 1
         self._health.check(self.time, d.qpos, d.qvel, d.xpos[self._torso], self._warning_counts())
         self._capture()
@@ -360,6 +366,7 @@ class MujocoNao(Robot):
             foot_rot_left=rot[0],
             foot_rot_right=rot[1],
             fsr_zmp_bias=self._combined_bias(d.site_xmat),
+            zmp_period=self._period_zmp,
         )
 
     def torso_tilt(self) -> float:
@@ -441,6 +448,16 @@ class MujocoNao(Robot):
             d.xpos[self._torso, 2] < self.cfg.fall_height
             or math.acos(min(1.0, max(-1.0, d.xmat[self._torso, 8]))) > self.cfg.fall_tilt
         )
+
+    def _contact_zmp_xy(self) -> tuple[float, float]:
+        """ZMP (x, y) on z = 0 of the feet's summed contact wrench in ``cfrc_ext`` (about the
+        tree's CoM ``c``: the moment about the origin is ``M_c + c x F``), NaN without contact."""
+        ext = self._ankle_ext  # views into MjData, fetched once (each attribute access wraps)
+        mx, my, _, fx, fy, fz = (ext[0] + ext[1]).tolist()
+        if fz <= 0.0:
+            return math.nan, math.nan
+        cx, cy, cz = self._tree_com.tolist()
+        return -(my + cz * fx - cx * fz) / fz, (mx + cy * fz - cz * fy) / fz
 
     def _foot_wrenches(self) -> tuple[np.ndarray, np.ndarray]:
         """Resultant ground force ON each foot (2, 3) and its moment (2, 3) about the foot-frame
