@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 from pathlib import Path
@@ -28,6 +29,10 @@ VARIANTS = [
     ("payload_kg 0.5", {"robot.payload_kg": 0.5}),
     *[(f"fsr_delay_samples {v}", {"sensors.fsr_delay_samples": v}) for v in (3, 7)],
 ]  # the nominal robot is servo_kp 50, servo_kv 1.5, no command delay, no payload, FSR delay 5
+
+
+TRACKING_KEYS = ("zmp_rmse_m", "zmp_rmse_continuous_m", "zmp_rmse_period_mean_m",
+                 "zmp_within_period_rms_m")  # fmt: skip
 
 
 def main(argv=None) -> int:
@@ -54,20 +59,23 @@ def main(argv=None) -> int:
                 results.append({"variant": name, "controller": controller, "seed": seed,
                                 "fell": m["fell"], "fall_time_s": m["fall_time_s"],
                                 "steps_completed": m["steps_completed"],
-                                "zmp_rmse_m": m["zmp_rmse_m"]})  # fmt: skip
+                                **{k: m[k] for k in TRACKING_KEYS}})  # fmt: skip
                 Path(args.out).write_text(json.dumps(results, indent=1) + "\n")
                 print(f"{name} {controller} seed {seed}: fell {m['fell']}", file=sys.stderr)
-    print("| variant | controller | seeds fallen | ZMP RMSE x / y [mm] (mean) | worst x / y [mm] |")
-    print("|---|---|---|---|---|")
+    print("| variant | controller | seeds fallen | ZMP RMSE x / y [mm] (mean) | worst x / y [mm] "
+          "| continuous x / y [mm] (mean) | worst x / y [mm] |")
+    print("|---|---|---|---|---|---|---|")
     for name, _ in variants:
         for controller in args.controllers:
             rows = [r for r in results if r["variant"] == name and r["controller"] == controller]
             fallen = sum(r["fell"] for r in rows)
-            xs = [1e3 * r["zmp_rmse_m"]["x"] for r in rows]
-            ys = [1e3 * r["zmp_rmse_m"]["y"] for r in rows]
-            print(f"| {name} | {controller} | {fallen}/{len(rows)} | "
-                  f"{sum(xs) / len(xs):.1f} / {sum(ys) / len(ys):.1f} | "
-                  f"{max(xs):.1f} / {max(ys):.1f} |")  # fmt: skip
+            cells = []
+            for key in ("zmp_rmse_m", "zmp_rmse_continuous_m"):
+                xs = [1e3 * (r.get(key) or {}).get("x", math.nan) for r in rows]
+                ys = [1e3 * (r.get(key) or {}).get("y", math.nan) for r in rows]
+                cells += [f"{sum(xs) / len(xs):.1f} / {sum(ys) / len(ys):.1f}",
+                          f"{max(xs):.1f} / {max(ys):.1f}"]  # fmt: skip
+            print(f"| {name} | {controller} | {fallen}/{len(rows)} | {' | '.join(cells)} |")
     return 0
 
 

@@ -155,6 +155,7 @@ CASES += [
 ]  # fmt: skip
 
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
+        "zmp_rmse_continuous_m", "zmp_rmse_period_mean_m", "zmp_within_period_rms_m",
         "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk", "bias_estimate_m",
         "bias_injected_m", "bias_error_m", "controller_step_us", "realtime_factor")  # fmt: skip
 
@@ -202,27 +203,30 @@ def main(argv=None) -> int:
             )
     print(
         "| case | seeds fallen | steps | mean speed [m/s] | ZMP RMSE x / y [mm] "
-        "| max jerk x / y | bias est. x / y [mm] | bias injected x / y [mm] |"
+        "| continuous x / y [mm] | max jerk x / y | bias est. x / y [mm] "
+        "| bias injected x / y [mm] |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, *_ in CASES:
         rows = [r for r in results if r["case"] == name]
         if not rows:
             continue
 
         def avg(key, axis=None, rows=rows):
-            vals = [r[key] if axis is None else r[key][axis] for r in rows]
+            vals = [r.get(key) if axis is None else (r.get(key) or {}).get(axis) for r in rows]
             vals = [v for v in vals if v is not None]
             return sum(vals) / len(vals) if vals else float("nan")
 
         fallen = sum(r["fell"] for r in rows)
         rmse = f"{1e3 * avg('zmp_rmse_m', 'x'):.1f} / {1e3 * avg('zmp_rmse_m', 'y'):.1f}"
+        cont = (f"{1e3 * avg('zmp_rmse_continuous_m', 'x'):.1f} / "
+                f"{1e3 * avg('zmp_rmse_continuous_m', 'y'):.1f}")  # fmt: skip
         jerk = f"{avg('max_abs_jerk', 'x'):.1f} / {avg('max_abs_jerk', 'y'):.1f}"
         bias = f"{1e3 * avg('bias_estimate_m', 'x'):.2f} / {1e3 * avg('bias_estimate_m', 'y'):.2f}"
         inj = f"{1e3 * avg('bias_injected_m', 'x'):.2f} / {1e3 * avg('bias_injected_m', 'y'):.2f}"
         print(
             f"| {name} | {fallen}/{len(rows)} | {avg('steps_completed'):.1f} | "
-            f"{avg('mean_speed_mps'):.3f} | {rmse} | {jerk} | {bias} | {inj} |"
+            f"{avg('mean_speed_mps'):.3f} | {rmse} | {cont} | {jerk} | {bias} | {inj} |"
         )
     return 0
 

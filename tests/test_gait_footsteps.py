@@ -23,9 +23,11 @@ from zmpwalk.gait import (
     soles_overlap,
     standing_stance,
 )
+from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.settings import ConfigError
 
-CFG = GaitConfig(start_ramp_steps=0)  # the stepping rule itself; the start ramp: test_start_ramp_*
+# the stepping rule itself (the start and stop ramps: test_start_ramp_*, test_stop_ramp_*)
+CFG = GaitConfig(start_ramp_steps=0, stop_ramp_steps=0)
 TOL = 1e-9
 
 
@@ -248,9 +250,35 @@ def test_sideways_walk_moves_at_the_commanded_speed():
     assert left.theta == 0.0 and right.theta == 0.0
 
 
+def test_stop_ramp_shrinks_the_last_steps_before_the_closing_one():
+    """With ``stop_ramp_steps = 2`` the last two walking steps advance 2/3 and 1/3 of vx T
+    (their nominal advance, by the stepping rule's two-step averaging, against the plain walk)
+    and the walk is that much shorter; on a short walk it scales the start ramp's steps."""
+    cfg = GaitConfig(start_ramp_steps=0, stop_ramp_steps=2)
+    plan = plan_walk((0.2, 0.0, 0.0), 8, cfg)
+    commands = [s.command[0] for s in plan.steps[:-1]]
+    assert commands == pytest.approx([0.2] * 5 + [0.2 * 2 / 3, 0.2 / 3])
+    full = plan_walk((0.2, 0.0, 0.0), 8, CFG)
+    gap = full.final_stance[0].x - plan.final_stance[0].x
+    assert gap == pytest.approx((1 / 3 + 2 / 3) * 0.2 * cfg.step_period_s)
+    both = plan_walk((0.2, 0.0, 0.0), 3, GaitConfig(start_ramp_steps=3, stop_ramp_steps=2))
+    assert [s.command[0] for s in both.steps[:-1]] == pytest.approx([0.05 * 2 / 3, 0.1 / 3])
+
+
+def test_an_open_ended_walk_does_not_ramp_down_at_its_horizon():
+    cfg = GaitConfig(start_ramp_steps=1, stop_ramp_steps=2)
+    planner = SteeredPlanner(cfg, 8, (0.2, 0.0, 0.0))
+    assert planner.nominal_planner._commands[-2][0] == pytest.approx(0.2 / 3)
+    planner.extend(0)  # the walk becomes open-ended: no ramp at the end, the start one kept
+    walking = [c[0] for c in planner.nominal_planner._commands[:-1]]
+    assert walking == pytest.approx([0.1] + [0.2] * (len(walking) - 1))
+    planner.set_command(0.1, 0.0, 0.0)
+    assert planner.nominal_planner._commands[-2][0] == pytest.approx(0.1)
+
+
 def test_start_ramp_grows_the_first_steps_to_the_command():
     """With ``start_ramp_steps = 3`` steps 0, 1, 2 advance 1/4, 2/4, 3/4 of vx T, then vx T."""
-    cfg = GaitConfig(start_ramp_steps=3)
+    cfg = GaitConfig(start_ramp_steps=3, stop_ramp_steps=0)
     plan = plan_walk((0.2, 0.0, 0.0), 8, cfg)
     ramped = [relative_pose(s.support, s.target)[0] for s in plan.steps[:-1]]
     full = plan_walk((0.2, 0.0, 0.0), 8, CFG)

@@ -20,7 +20,8 @@ from zmpwalk.gait import (
 )
 from zmpwalk.gait.plan import WalkPlan, build_steps
 
-CFG = GaitConfig(start_ramp_steps=0)  # the stepping rule itself; the start ramp: test_start_ramp_*
+# the stepping rule itself (the start and stop ramps: test_start_ramp_*, test_stop_ramp_*)
+CFG = GaitConfig(start_ramp_steps=0, stop_ramp_steps=0)
 
 
 def zmp_inside_feet(plan, zmp: np.ndarray, tol: float = 1e-9) -> np.ndarray:

@@ -27,9 +27,11 @@ def test_straight_walk_of_ten_steps(tmp_path, controller, speed):
     assert not m["fell"]
     assert m["steps_completed"] == 10
     # nine steps follow the command, the first gait.start_ramp_steps of them ramped up (step j:
-    # (j + 1) / (n + 1) of it), the tenth closes the feet
-    n = cfg.gait.start_ramp_steps
-    steps = 9 - sum(1 - (j + 1) / (n + 1) for j in range(n))
+    # (j + 1) / (n + 1) of it) and the last gait.stop_ramp_steps ramped down (the j-th from the
+    # end j / (n_stop + 1)), the tenth closes the feet
+    n, n_stop = cfg.gait.start_ramp_steps, cfg.gait.stop_ramp_steps
+    shares = [min(1, (j + 1) / (n + 1)) * min(1, (9 - j) / (n_stop + 1)) for j in range(9)]
+    steps = sum(shares)
     planned = steps * speed * cfg.gait.step_period_s
     assert m["forward_distance_m"] > 0.85 * planned
     assert m["mean_speed_mps"] > 0.85 * speed * steps / 9
@@ -122,6 +124,7 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         data["balance"]["enabled"] = False
         data["repetitive"]["enabled"] = False  # neither the learned correction of later
         data["gait"]["start_ramp_steps"] = 0  # nor the start ramp
+        data["gait"]["stop_ramp_steps"] = 0  # nor the stop ramp
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
         assert not m["fell"]

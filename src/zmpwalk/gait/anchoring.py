@@ -30,7 +30,7 @@ from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.envelope import envelope_clip
 from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
-from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps
+from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps, stop_factor
 
 __all__ = [
     "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",
@@ -240,6 +240,7 @@ class SteeredPlanner(FootstepPlanner):
             raise ValueError("step commands must end with the closing step's (0, 0, 0)")
         nom._commands = nom._commands[:first] + commands
         nom.n_steps = self.n_steps = len(nom._commands)
+        nom.per_step = True
         nom._replan(first)
         self._replan(first)
 
@@ -250,7 +251,19 @@ class SteeredPlanner(FootstepPlanner):
         walk's planning cost stays bounded by its horizon. Returns whether it extended."""
         first = self._first_unstarted(k)
         nom = self.nominal_planner
-        if self.stopped or first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
+        if self.stopped:
+            return False
+        if nom.stop_ramp_steps and not nom.per_step and first < nom.n_steps - 1:
+            # an open-ended walk does not ramp down at its horizon: the steps not started get
+            # their commands back in full (per-step commands are kept as they were given)
+            n_walking = nom.n_steps - 1
+            for j in range(first, n_walking):
+                f = stop_factor(j, n_walking, nom.stop_ramp_steps)
+                nom._commands[j] = tuple(v / f for v in nom._commands[j])
+            nom.stop_ramp_steps = 0
+            nom._replan(first)
+            self._replan(first)
+        if first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
             return False
         last = nom._commands[-2] if nom.n_steps > 1 else (0.0, 0.0, 0.0)
         nom._commands = nom._commands[:-1] + [last] * (more + 1) + [(0.0, 0.0, 0.0)]

@@ -60,6 +60,12 @@ class GaitConfig:
         doc="the first steps of a walk from standing ramp up to the command: step j of the "
         "first n follows (j + 1) / (n + 1) of it (0 = full command at once)",
     )  # fmt: skip
+    stop_ramp_steps: int = param(
+        2, ge=0, le=10,
+        doc="the last steps of a walk of a fixed number of steps ramp down before its closing "
+        "step: the j-th from the end (j = 1..n) follows j / (n + 1) of its command, on top of the "
+        "start ramp (0 = full command up to the closing step; open-ended walks never ramp down)",
+    )  # fmt: skip
     # --- NAO geometry and stepping limits (sole centres) --------------------------------------
     feet_separation: float = param(
         0.112, gt=0.0, le=0.5, doc="lateral distance of the sole centres when standing [m]"

@@ -51,6 +51,9 @@ __all__ = [
     "build_steps",
     "FootstepPlanner",
     "standing_stance",
+    "start_ramp",
+    "stop_ramp",
+    "stop_factor",
 ]
 
 
@@ -430,6 +433,20 @@ def start_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
     return [tuple(v * min(1.0, (j + 1) / (n + 1)) for v in c) for j, c in enumerate(commands)]
 
 
+def stop_factor(j: int, n_walking: int, n: int) -> float:
+    """Share of its command that walking step ``j`` of ``n_walking`` (the closing step not
+    counted) follows under a stop ramp of ``n`` steps: ``(n_walking - j) / (n + 1)``, at most 1."""
+    return min(1.0, (n_walking - j) / (n + 1))
+
+
+def stop_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
+    """The walking steps' ``commands`` with the last ``n`` ramped down to the closing step:
+    the j-th from the end (j = 1..n) follows ``j / (n + 1)`` of its command (a smaller last
+    step before the feet close: the stop's transient is smaller; docs/walking.md, "The stop")."""
+    m = len(commands)
+    return [tuple(v * stop_factor(j, m, n) for v in c) for j, c in enumerate(commands)]
+
+
 def _first_swing_side(command: Sequence[float]) -> str:
     vx, vy, wz = command
     if vy != 0.0:
@@ -515,9 +532,10 @@ class FootstepPlanner:
             raise ValueError(f"command must be (vx, vy, wz), got {command!r}")
         clip = clip_command(*command, self.cfg)
         self._clips = [clip]
-        self._commands = start_ramp(
-            [clip.applied] * (self.n_steps - 1), self.cfg.start_ramp_steps
-        ) + [(0.0, 0.0, 0.0)]
+        self.stop_ramp_steps = self.cfg.stop_ramp_steps  # 0 once the walk is open-ended
+        self.per_step = False  # True once per-step commands were given (set_step_commands)
+        walking = start_ramp([clip.applied] * (self.n_steps - 1), self.cfg.start_ramp_steps)
+        self._commands = stop_ramp(walking, self.stop_ramp_steps) + [(0.0, 0.0, 0.0)]
         self._corrections: dict[int, tuple[float, float, float]] = {}
         self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {})
         self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
@@ -554,8 +572,10 @@ class FootstepPlanner:
         clip = clip_command(vx, vy, wz, self.cfg)
         first = self._first_unstarted(k)
         self._clips.append(clip)
-        for j in range(first, self.n_steps - 1):
-            self._commands[j] = clip.applied
+        n_walking = self.n_steps - 1
+        for j in range(first, n_walking):
+            f = stop_factor(j, n_walking, self.stop_ramp_steps)
+            self._commands[j] = tuple(v * f for v in clip.applied)
         for j in [j for j in self._corrections if j >= first]:
             del self._corrections[j]
         self._replan(first)
