@@ -156,8 +156,9 @@ CASES += [
 
 KEYS = ("fell", "fall_time_s", "steps_completed", "mean_speed_mps", "zmp_rmse_m",
         "zmp_rmse_continuous_m", "zmp_rmse_period_mean_m", "zmp_within_period_rms_m",
-        "zmp_max_error_m", "zmp_outside_support_fraction", "max_abs_jerk", "bias_estimate_m",
-        "bias_injected_m", "bias_error_m", "controller_step_us", "realtime_factor")  # fmt: skip
+        "zmp_max_error_m", "zmp_max_error_stop_m", "zmp_outside_support_fraction",
+        "max_abs_jerk", "bias_estimate_m", "bias_injected_m", "bias_error_m",
+        "controller_step_us", "realtime_factor")  # fmt: skip
 
 
 def main(argv=None) -> int:

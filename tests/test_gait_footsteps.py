@@ -276,6 +276,17 @@ def test_an_open_ended_walk_does_not_ramp_down_at_its_horizon():
     assert planner.nominal_planner._commands[-2][0] == pytest.approx(0.1)
 
 
+def test_a_pushed_walk_gets_its_full_steps_back():
+    cfg = GaitConfig(start_ramp_steps=0, stop_ramp_steps=2)
+    planner = SteeredPlanner(cfg, 8, (0.2, 0.0, 0.0))
+    k = planner.plan.steps[3].ss_begin  # steps 0-3 started
+    before = planner.plan.steps[6].target
+    assert planner.cancel_stop_ramp(k)
+    assert [c[0] for c in planner.nominal_planner._commands] == pytest.approx([0.2] * 7 + [0.0])
+    assert planner.plan.steps[6].target.x > before.x + 0.01  # the plan walks them
+    assert not planner.cancel_stop_ramp(k)  # once
+
+
 def test_start_ramp_grows_the_first_steps_to_the_command():
     """With ``start_ramp_steps = 3`` steps 0, 1, 2 advance 1/4, 2/4, 3/4 of vx T, then vx T."""
     cfg = GaitConfig(start_ramp_steps=3, stop_ramp_steps=0)

@@ -228,6 +228,21 @@ def test_summarize_walk_on_a_synthetic_walk():
     assert r["ticks"] == 488 and r["duration_s"] == pytest.approx(4.88)
 
 
+def test_the_stop_error_counts_the_rows_from_the_closing_landing_on():
+    log, ss_begin, ss_end, ts = synthetic_walk()
+    land = ss_end[-1]  # row i holds the truth at (i + 1) ts
+    y = np.zeros(len(log["t"]))
+    y[land - 5], y[land + 3] = 0.05, 0.03  # before the landing, after it
+    log["zmp_true_y"] = y
+    r = m.summarize_walk(
+        log, ss_begin=ss_begin, ss_end=ss_end, ts=ts, fall_time=None, wall_time_s=1.0
+    )
+    assert r["zmp_max_error_m"] == pytest.approx(math.hypot(0.01, 0.05), abs=1e-12)
+    assert r["zmp_max_error_stop_m"] == pytest.approx(math.hypot(0.01, 0.03), abs=1e-12)
+    # no per-physics-step truth in this log: the time-integrated metrics say so
+    assert r["zmp_rmse_continuous_m"] == {"x": None, "y": None}
+
+
 def test_summarize_walk_after_a_fall():
     log, ss_begin, ss_end, ts = synthetic_walk(fall_at=2.0)
     # heading 90 degrees: the walk along x is sideways

@@ -56,7 +56,7 @@ def test_period_moments_reject_bad_shapes_and_carry_nan():
 def test_period_tracking_without_the_columns_is_none():
     log = {COL.t: np.arange(3.0), COL.t_truth: np.arange(3.0) + 1}
     out = period_tracking(log, (COL.zmp_ref_x, COL.zmp_ref_y), 1.0, np.ones(3, bool))
-    assert set(out.values()) == {None}
+    assert all(v == {"x": None, "y": None} for v in out.values()) and len(out) == 3
 
 
 def test_the_simulator_samples_every_physics_step_of_the_period():

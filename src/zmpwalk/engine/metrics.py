@@ -24,7 +24,8 @@ before the fall time, all rows if the robot did not fall):
   and carried with the feet's drift (``zmp_ref_feet``: the reference plus the mean offset of the
   true feet in contact from their planned poses, as legged odometry sees it; the open-loop plan
   itself does not move when a foot slips); ``zmp_max_error_m``: the largest planar norm of that
-  error over the same rows. ``zmp_rmse_world_m``: the same against the plan's reference in the
+  error over the same rows, ``zmp_max_error_stop_m`` over those from the closing step's
+  landing on (the stop). ``zmp_rmse_world_m``: the same against the plan's reference in the
   world frame, drift included.
 - ``zmp_rmse_continuous_m`` {x, y}: the same error integrated over time instead of sampled
   once per control period (:func:`period_tracking`): the log's ``zmp_true`` is the ZMP at the
@@ -237,7 +238,7 @@ def period_tracking(log: Mapping, ref_names: tuple[str, str], ts: float, rows) -
     of the module docstring over the log rows ``rows`` (bool mask), against the reference
     columns ``ref_names`` (x, y) taken at each period's start (``t_truth - ts``) and end."""
     keys = ("zmp_rmse_continuous_m", "zmp_rmse_period_mean_m", "zmp_within_period_rms_m")
-    none = dict.fromkeys(keys)
+    none = {key: _xy(None) for key in keys}
     if COL.zmp_period_mean_x not in log:
         return none
 
@@ -409,7 +410,7 @@ def summarize_walk(
         tracking = zmp_tracking(ref[upright], true[upright])
         ref_names = (COL.zmp_ref_feet_x, COL.zmp_ref_feet_y)
     else:
-        tracking = tracking_world
+        tracking, ref = tracking_world, ref_world
         ref_names = (COL.zmp_ref_x, COL.zmp_ref_y)
     outside = col(COL.zmp_outside)[upright]
     outside = outside[np.isfinite(outside)]
@@ -434,6 +435,7 @@ def summarize_walk(
         "mean_speed_mps": speed,
         "zmp_rmse_m": _xy(tracking["rmse"]),
         "zmp_max_error_m": tracking["max"],
+        "zmp_max_error_stop_m": _stop_error(t_truth, ref, true, upright, landing),
         "zmp_rmse_world_m": _xy(tracking_world["rmse"]),
         **period_tracking(log, ref_names, ts, upright),
         "zmp_contact_ticks": tracking["n"],
@@ -453,6 +455,17 @@ def summarize_walk(
         "wall_time_s": float(wall_time_s),
         "realtime_factor": float(sim_time / wall_time_s) if wall_time_s > 0 and n else None,
     }
+
+
+def _stop_error(t_truth, ref, true, upright, landing) -> float | None:
+    """``zmp_max_error_stop_m``: the largest planar (true - reference) ZMP error of the upright
+    rows from the closing step's landing (the last planned ``ss_end``) on: the stop's transient."""
+    if not len(landing):
+        return None
+    rows = upright & (t_truth >= landing[-1] - 1e-9)
+    err = (true - ref)[rows]
+    err = err[np.all(np.isfinite(err), axis=1)]
+    return float(np.max(np.linalg.norm(err, axis=1))) if len(err) else None
 
 
 # --------------------------------------------------------------------------- where the walk went

@@ -266,6 +266,8 @@ class WalkEngine:
             end = self.plan.steps[fs.step_index].ss_end
             time_left = self.clock.remaining(k, end) * self.cfg.model.ts
             offset = self.balance.step_offset(fs.step_index, phase, time_left)
+            if offset is not None and offset.any():  # stepping on a push: the walk keeps
+                self.planner.cancel_stop_ramp(k)  # its full steps to the end
             if offset is None:
                 return
             shift += offset
@@ -292,6 +294,7 @@ class WalkEngine:
         state = self.balance.timing_state()
         if state is None:  # no axis asks for a step: nothing to re-time (the usual tick)
             return k
+        self.planner.cancel_stop_ramp(k)  # pushed: the walk keeps its full steps to the end
         base = self._uncorrected[1] if self._uncorrected[0] == st.index else st.target
         self.k = retime_swing(
             self.clock, self.balance, self.cfg, state, st, k, self.ticks, phase, base,

@@ -244,25 +244,34 @@ class SteeredPlanner(FootstepPlanner):
         nom._replan(first)
         self._replan(first)
 
+    def cancel_stop_ramp(self, k: int) -> bool:
+        """The steps not started at tick ``k`` get their commands back in full: no ramp-down
+        before the closing step (``gait.stop_ramp_steps``) for an open-ended walk, or for one
+        recovering from a push (the steps are its room to step). Per-step commands are kept
+        as they were given. Returns whether the plan changed."""
+        nom = self.nominal_planner
+        first = self._first_unstarted(k)
+        if self.stopped or not nom.stop_ramp_steps or nom.per_step or first >= nom.n_steps - 1:
+            return False
+        n_walking = nom.n_steps - 1
+        for j in range(first, n_walking):
+            f = stop_factor(j, n_walking, nom.stop_ramp_steps)
+            nom._commands[j] = tuple(v / f for v in nom._commands[j])
+        nom.stop_ramp_steps = 0
+        nom._replan(first)
+        self._replan(first)
+        return True
+
     def extend(self, k: int, ahead: int = 6, more: int = 10) -> bool:
         """Rolling horizon of an open-ended walk: when fewer than ``ahead`` steps are planned
         beyond the first one not started at ``k``, the closing step becomes a walking step with
         the last command and ``more`` steps follow (then a closing step again), so that a
         walk's planning cost stays bounded by its horizon. Returns whether it extended."""
-        first = self._first_unstarted(k)
-        nom = self.nominal_planner
         if self.stopped:
             return False
-        if nom.stop_ramp_steps and not nom.per_step and first < nom.n_steps - 1:
-            # an open-ended walk does not ramp down at its horizon: the steps not started get
-            # their commands back in full (per-step commands are kept as they were given)
-            n_walking = nom.n_steps - 1
-            for j in range(first, n_walking):
-                f = stop_factor(j, n_walking, nom.stop_ramp_steps)
-                nom._commands[j] = tuple(v / f for v in nom._commands[j])
-            nom.stop_ramp_steps = 0
-            nom._replan(first)
-            self._replan(first)
+        self.cancel_stop_ramp(k)  # an open-ended walk does not ramp down at its horizon
+        first = self._first_unstarted(k)
+        nom = self.nominal_planner
         if first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
             return False
         last = nom._commands[-2] if nom.n_steps > 1 else (0.0, 0.0, 0.0)
