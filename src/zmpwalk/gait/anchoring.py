@@ -30,7 +30,8 @@ from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.envelope import envelope_clip
 from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
-from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps, stop_factor
+from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps
+from zmpwalk.gait.ramps import stop_factor
 
 __all__ = [
     "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",

@@ -36,6 +36,7 @@ from zmpwalk.gait.footsteps import (
     next_footstep,
     other_side,
 )
+from zmpwalk.gait.ramps import start_ramp, stop_factor, stop_ramp
 from zmpwalk.gait.swing import SwingTrajectory
 from zmpwalk.gait.timeline import Phase, PhaseTiming, phase_codes, sample_layout
 from zmpwalk.geometry import convex_hull, wrap_angle
@@ -51,9 +52,6 @@ __all__ = [
     "build_steps",
     "FootstepPlanner",
     "standing_stance",
-    "start_ramp",
-    "stop_ramp",
-    "stop_factor",
 ]
 
 
@@ -424,27 +422,6 @@ def _check_n_steps(n_steps: int) -> int:
     if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
         raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
     return int(n_steps)
-
-
-def start_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
-    """The per-step commands of a walk from standing with its first ``n`` steps ramped up:
-    step ``j < n`` follows ``(j + 1) / (n + 1)`` of its command (smaller first steps: the
-    robot's start-up transient is smaller; docs/walking.md, "Repetitive correction")."""
-    return [tuple(v * min(1.0, (j + 1) / (n + 1)) for v in c) for j, c in enumerate(commands)]
-
-
-def stop_factor(j: int, n_walking: int, n: int) -> float:
-    """Share of its command that walking step ``j`` of ``n_walking`` (the closing step not
-    counted) follows under a stop ramp of ``n`` steps: ``(n_walking - j) / (n + 1)``, at most 1."""
-    return min(1.0, (n_walking - j) / (n + 1))
-
-
-def stop_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
-    """The walking steps' ``commands`` with the last ``n`` ramped down to the closing step:
-    the j-th from the end (j = 1..n) follows ``j / (n + 1)`` of its command (a smaller last
-    step before the feet close: the stop's transient is smaller; docs/walking.md, "The stop")."""
-    m = len(commands)
-    return [tuple(v * stop_factor(j, m, n) for v in c) for j, c in enumerate(commands)]
 
 
 def _first_swing_side(command: Sequence[float]) -> str:
