@@ -155,3 +155,25 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(tm
                  balance={"timing_inward": "early"})  # fmt: skip
     m = run_walk(early, tmp_path / "early", pushes=[push], progress=False, plots=False)
     assert m["fell"]
+
+
+def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
+    """2.2 N s to the left in the middle of the fifth step's swing (constrained LMPC, as
+    benchmarks/pushes.py): the recovery still rocks the robot at the end of the 10-step walk and
+    needs the full steps; the walk survives with the default (the push cancels the stop ramp)
+    and falls at the final stop when the ramp is kept (a walk that is not pushed ramps down:
+    docs/walking.md, "The stop")."""
+    from zmpwalk.gait import anchoring
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    cfg = _cfg(engine={"steps": 10, "controller": "lmpc-constrained"}, repetitive=True)
+    eng, ts = cfg.engine, cfg.model.ts
+    plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
+    step = plan.steps[4]
+    start = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
+    push = Push(start=start, duration=0.1, force=(0.0, 22.0, 0.0))
+    m = run_walk(cfg, tmp_path / "default", pushes=[push], progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 10
+    monkeypatch.setattr(anchoring.SteeredPlanner, "cancel_stop_ramp", lambda self, k: False)
+    m = run_walk(cfg, tmp_path / "ramped", pushes=[push], progress=False, plots=False)
+    assert m["fell"] and m["fall_time_s"] > plan.steps[-1].ss_begin * ts
