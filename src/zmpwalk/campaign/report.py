@@ -77,7 +77,8 @@ def _group_stats(rows: pd.DataFrame) -> dict:
         "fell": int(len(done) - done["survived"].sum()),
         "survival_rate": float(done["survived"].mean()) if len(done) else None,
     }
-    for name in (*METRICS, "steps_completed", "max_abs_jerk_x", "max_abs_jerk_y"):
+    for name in (*METRICS, "zmp_rmse_continuous_m_x", "zmp_rmse_continuous_m_y",
+                 "steps_completed", "max_abs_jerk_x", "max_abs_jerk_y"):  # fmt: skip
         if name in done:
             out[name] = _stats(done[name])
     return out
