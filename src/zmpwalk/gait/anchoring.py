@@ -251,8 +251,10 @@ class SteeredPlanner(FootstepPlanner):
         recovering from a push (the steps are its room to step). Per-step commands are kept
         as they were given. Returns whether the plan changed."""
         nom = self.nominal_planner
+        if self.stopped or not nom.stop_ramp_steps or nom.per_step:  # the usual call: cheap
+            return False
         first = self._first_unstarted(k)
-        if self.stopped or not nom.stop_ramp_steps or nom.per_step or first >= nom.n_steps - 1:
+        if first >= nom.n_steps - 1:
             return False
         n_walking = nom.n_steps - 1
         for j in range(first, n_walking):

@@ -338,16 +338,10 @@ class MujocoNao(Robot):
         pos = d.site_xpos[self._sole_ids]  # (2, 3) copies (fancy indexing)
         rot = d.site_xmat[self._sole_ids].reshape(2, 3, 3)
         cops = [cop_from_wrench(force[k] @ rot[k], moment[k] @ rot[k])[0] for k in range(2)]
-        total_force = force.sum(axis=0)
-        # moment about the world origin: foot moments + pos x force
-        px, py, pz = pos.T
-        fx, fy, fz_ = force.T
-        total_moment = moment.sum(axis=0) + np.array(
-            [(py * fz_ - pz * fy).sum(), (pz * fx - px * fz_).sum(), (px * fy - py * fx).sum()]
-        )
-        zmp_xy, fz = cop_from_wrench(total_force, total_moment)
-        in_contact = fz > 0.0
-        zmp = np.array([zmp_xy[0], zmp_xy[1], 0.0]) if in_contact else np.full(3, np.nan)
+        # the period's last sample is this state's (step() took it after mj_forward)
+        zx, zy = self._period_zmp[-1] if self._period_zmp is not None else self._contact_zmp_xy()
+        in_contact = math.isfinite(zx)
+        zmp = np.array([zx, zy, 0.0]) if in_contact else np.full(3, np.nan)
         return GroundTruth(
             t=self.time,
             q=d.qpos[self._qadr].copy(),
