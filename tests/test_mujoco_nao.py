@@ -373,3 +373,37 @@ def test_step_is_bit_identical_to_plain_mj_step_and_a_forward_pass():
             np.testing.assert_array_equal(getattr(d, name), getattr(ref, name), err_msg=name)
         assert d.time == ref.time
         assert m.opt.disableflags == flags  # the sensor stage is enabled again
+
+
+def test_stiffness_scales_the_servo_gain_as_a_lower_kp_would():
+    """Stiffness 0.5 on kp 100 servos is the kp 50 robot, bit for bit (the servo torque
+    ``s kp (q* - q) - kv q_dot``); a reset restores stiffness 1."""
+    q0 = crouch_posture(0.26)
+    half = MujocoNao(RobotConfig(servo_kp=100.0), SensorConfig(profile="ideal"), posture=q0)
+    ref = MujocoNao(RobotConfig(servo_kp=50.0), SensorConfig(profile="ideal"), posture=q0)
+    assert half.has_stiffness and np.all(half.stiffness == 1.0)
+    half.set_stiffness(0.5)
+    target = q0.copy()
+    target[nao.LEG_INDEX["left"][3]] += 0.2  # a knee step: the servo's gain shows in its rise
+    for robot in (half, ref):
+        robot.command(target)
+        for _ in range(30):
+            robot.step()
+    assert np.array_equal(half.data.qpos, ref.data.qpos)
+    half.set_stiffness({"LKneePitch": 0.25, "LHipYawPitch": 0.8})
+    s = half.stiffness
+    assert s[JOINT_INDEX["LKneePitch"]] == 0.25 and s[JOINT_INDEX["RKneePitch"]] == 0.5
+    assert s[JOINT_INDEX["RHipYawPitch"]] == 0.8  # one motor
+    half.reset(q0)
+    assert np.all(half.stiffness == 1.0)
+    assert np.allclose(half.model.actuator_gainprm[:, 0], 100.0)
+
+
+@pytest.mark.parametrize("bad, match", [(1.5, "within 0..1"), (np.full(26, np.nan), "0..1"),
+                                        ({"Nose": 0.5}, "unknown joint"),
+                                        (np.ones(3), "shape")])  # fmt: skip
+def test_bad_stiffness_is_refused(bad, match):
+    robot = MujocoNao(RobotConfig(), SensorConfig(profile="ideal"))
+    with pytest.raises(ValueError, match=match):
+        robot.set_stiffness(bad)
+    assert np.all(robot.stiffness == 1.0)

@@ -57,9 +57,10 @@ def test_fit_compliance_recovers_stiffness_and_damping():
     assert c_v / c == pytest.approx(kv, rel=0.05)
 
 
-def _synthetic_walk(kp: float, kv: float, delay: int, n: int = 400, share=1.0):
+def _synthetic_walk(kp: float, kv: float, delay: int, n: int = 400, share=1.0, scale=None):
     """Frames of a left leg in single support whose servos obey (K1) exactly: the encoders
-    ``q``, the previous tick's targets, the FSR loads and CoPs as read (``delay`` ticks late)."""
+    ``q``, the previous tick's targets, the FSR loads and CoPs as read (``delay`` ticks late);
+    ``scale(k)``: the stiffness command in force (the servo's gain ``s kp``, damping ``kv``)."""
     base = crouch_posture(0.26)
     ticks = []
     for k in range(n):
@@ -75,17 +76,18 @@ def _synthetic_walk(kp: float, kv: float, delay: int, n: int = 400, share=1.0):
         cop = ticks[k][1]
         tau = np.zeros(26)
         tau[LEFT] = load_torques("left", q[LEFT], cop, share * total, np.eye(3))
-        q_cmd_prev = q - tau / kp + kv / kp * rate  # (K1) solved for the target
+        gain = kp * (1.0 if scale is None else scale(k))
+        q_cmd_prev = q - tau / gain + kv / gain * rate  # (K1) solved for the target
         shown = max(k - delay, 1)  # the FSRs show the tick `delay` ago
         loads = (share * total, (1 - share) * total)
         frames.append((q, q_cmd_prev, loads, (ticks[shown][1], np.zeros(2))))
     return frames
 
 
-def _estimate(frames, delay, nominal=50.0, cfg=None):
+def _estimate(frames, delay, nominal=50.0, cfg=None, scale=None):
     est = StiffnessEstimator(cfg or StiffnessConfig(), nominal, TS, delay, 52.0)
-    for q, q_cmd_prev, loads, cops in frames:
-        est.update(q, np.eye(3), q_cmd_prev, loads, cops)
+    for k, (q, q_cmd_prev, loads, cops) in enumerate(frames, start=1):
+        est.update(q, np.eye(3), q_cmd_prev, loads, cops, 1.0 if scale is None else scale(k))
     return est
 
 
@@ -167,3 +169,39 @@ def test_softening_makes_a_stiff_servo_deflect_as_the_nominal_one():
     off.stiffness = 200.0
     assert off.effective == 200.0
     assert _servo_under_load(200.0, 1.5, load, off) == pytest.approx(load / 200.0, rel=1e-3)
+
+
+def test_the_estimate_is_the_servos_own_gain_under_a_stiffness_command():
+    """Samples taken at stiffness ``s`` show ``s kp``; divided by the ``s`` in force the
+    estimate is ``kp`` itself, whatever the command did meanwhile (so the softening it
+    drives does not feed back into it); without the division it is the mixture."""
+    def scale(k):
+        return 0.3 + 0.7 * (k % 97) / 96  # any pattern: the division is per sample
+
+    frames = _synthetic_walk(200.0, 1.5, 5, scale=scale)
+    exact = StiffnessConfig(prior_weight=0.0, forget_s=1e4, rate_ridge=1e-9)
+    assert _estimate(frames, 5, cfg=exact, scale=scale).stiffness == pytest.approx(200.0, rel=1e-4)
+    mixed = _estimate(frames, 5, cfg=exact).stiffness  # the scale ignored
+    assert 0.3 * 200.0 < mixed < 0.9 * 200.0
+
+
+def test_servo_softening_commands_the_nominal_gain_and_leaves_the_targets():
+    cfg = StiffnessConfig(soften_margin=0.2)
+    est = StiffnessEstimator(cfg, 50.0, TS, 5, 52.0, servo=True)
+    assert est.by_servo and est.servo_scale == 1.0  # the prior: nothing to soften
+    est.stiffness = 200.0
+    assert est.servo_scale == pytest.approx(60.0 / 200.0)
+    assert est.effective == pytest.approx(60.0)
+    q = np.arange(26.0)
+    assert est.soften(q, q + 1.0, LEFT) is q  # the targets untouched
+    load = 1.2  # the servo at kp 200 x the command deflects as the nominal (1 + margin) one
+    assert _servo_under_load(200.0 * est.servo_scale, 1.5, load, est) == pytest.approx(
+        load / 60.0, rel=1e-3
+    )
+    est.stiffness = 55.0  # within the margin
+    assert est.servo_scale == 1.0
+    for other in (StiffnessConfig(soften_by="targets"), StiffnessConfig(soften=False)):
+        assert not StiffnessEstimator(other, 50.0, TS, 5, 52.0, servo=True).by_servo
+    no_command = StiffnessEstimator(cfg, 50.0, TS, 5, 52.0, servo=False)  # a robot without one
+    no_command.stiffness = 200.0
+    assert no_command.servo_scale == 1.0 and no_command.soften(q, q + 1.0, LEFT) is not q

@@ -272,6 +272,12 @@ class StiffnessConfig:
         True, doc="on a robot stiffer than balance.joint_stiffness, feed the encoders' "
         "deflection back into the leg targets so the servos act as the nominal stiffness (K4)",
     )  # fmt: skip
+    soften_by: str = param(
+        "servo", choices=("servo", "targets"),
+        doc="how a stiffer robot is softened: lower the leg servos' stiffness command (its gain; "
+        "on a robot without a stiffness command: targets), or feed the deflection back into "
+        "the targets once per tick (K4: the servo keeps its full gain within the tick)",
+    )  # fmt: skip
     soften_margin: float = param(
         0.3, ge=0.0, le=10.0,
         doc="soften only a robot estimated stiffer than balance.joint_stiffness by more than "

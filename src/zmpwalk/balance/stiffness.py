@@ -26,6 +26,15 @@ Per sample ``x = (tau, -q_dot)``, the normal equations with a forgetting factor
 give ``theta = (c, c_v)`` and the estimate ``kp_hat = 1 / c`` (K3), kept within
 ``[stiffness] bounds`` times the nominal ``balance.joint_stiffness``. :func:`fit_compliance`
 is the batch least squares of (K1) (the same solution without prior or forgetting).
+
+A robot estimated stiffer than the nominal one is softened to it (K4), one of two ways
+(``stiffness.soften_by``): ``servo`` commands the leg servos a stiffness ``s = kp_nominal /
+kp_hat < 1`` (:meth:`Robot.set_stiffness`, which scales the servo's gain, taken as
+proportional: ``s kp``), so the servo is the nominal one at every instant of the tick; each
+sample of (K1) then shows ``c / s`` and is divided by the ``s`` in force, which keeps
+``kp_hat`` the servo's own gain (the estimate does not chase its own softening). ``targets``
+feeds the encoders' deflection back into the targets, ``q_target + g (q_meas - q_target)``,
+once per tick: the servo acts with its full gain on the motion within the tick.
 """
 
 from __future__ import annotations
@@ -77,32 +86,37 @@ class StiffnessEstimator:
         fsr_delay: ticks by which the FSR readings lag the encoders
             (``estimation.fsr_delay_samples``).
         weight: the robot's weight [N] (samples with less total load are not used).
+        servo: whether the robot takes a stiffness command (``Robot.has_stiffness``): with
+            ``soften_by = "servo"`` the softening is then :attr:`servo_scale`, else K4's targets.
     """
 
     def __init__(
-        self, cfg: StiffnessConfig, nominal: float, ts: float, fsr_delay: int, weight: float
+        self, cfg: StiffnessConfig, nominal: float, ts: float, fsr_delay: int, weight: float,
+        servo: bool = False,
     ):  # fmt: skip
         if not (nominal > 0 and math.isfinite(nominal)):
             raise ValueError(f"nominal stiffness must be > 0 N m/rad, got {nominal!r}")
         if fsr_delay < 0:
             raise ValueError(f"fsr_delay must be >= 0 ticks, got {fsr_delay!r}")
         self.cfg = cfg
+        self.by_servo = bool(servo) and cfg.soften and cfg.soften_by == "servo"
         self.nominal = float(nominal)
         self.ts = ts
         self.weight = float(weight)
         self._lambda = math.exp(-ts / cfg.forget_s)
-        self._encoders = collections.deque(maxlen=fsr_delay + 1)  # (q, imu_rot, d, q_dot)
+        self._encoders = collections.deque(maxlen=fsr_delay + 1)  # (q, imu_rot, d, q_dot, s)
         self._previous_q: np.ndarray | None = None
         self._a = np.zeros((2, 2))
         self._b = np.zeros(2)
         self.samples = 0
         self.stiffness = self.nominal
 
-    def update(self, q, imu_rot, q_cmd_previous, loads, cops) -> float:
+    def update(self, q, imu_rot, q_cmd_previous, loads, cops, scale: float = 1.0) -> float:
         """One tick: the encoders ``q`` (26,) and IMU orientation (3, 3) read now, the joint
         targets (26,) commanded the tick before (None at the first tick), the FSR ``loads``
         (left, right) [N] and ``cops`` (left, right) (2,) each in its sole frame as read now
-        (they show the tick ``fsr_delay`` ago). Returns the stiffness estimate [N m/rad]."""
+        (they show the tick ``fsr_delay`` ago), the leg stiffness ``scale`` in force since the
+        tick before (:attr:`servo_scale` as sent). Returns the stiffness estimate [N m/rad]."""
         q = np.asarray(q, dtype=float)
         if q_cmd_previous is None or self._previous_q is None:
             self._previous_q = q.copy()
@@ -111,10 +125,10 @@ class StiffnessEstimator:
         rate = (q - self._previous_q) / self.ts
         self._previous_q = q.copy()
         deflection = q - np.asarray(q_cmd_previous, dtype=float)
-        self._encoders.append((q, np.asarray(imu_rot, dtype=float), deflection, rate))
+        self._encoders.append((q, np.asarray(imu_rot, dtype=float), deflection, rate, scale))
         if len(self._encoders) < self._encoders.maxlen:
             return self.stiffness
-        q_then, rot_then, d_then, rate_then = self._encoders[0]
+        q_then, rot_then, d_then, rate_then, s_then = self._encoders[0]
         total = float(loads[0] + loads[1])
         if total < self.cfg.min_load * self.weight:
             return self.stiffness
@@ -123,11 +137,11 @@ class StiffnessEstimator:
                 idx = nao.LEG_INDEX[side]
                 tau = load_torques(side, q_then[idx], cops[i], loads[i], rot_then)
                 for j in ESTIMATION_JOINTS:
-                    self._add(tau[j], d_then[idx[j]], rate_then[idx[j]])
+                    self._add(tau[j], d_then[idx[j]], rate_then[idx[j]], s_then)
         return self._solve()
 
-    def _add(self, tau: float, deflection: float, rate: float) -> None:
-        x = np.array([tau, -rate])
+    def _add(self, tau: float, deflection: float, rate: float, scale: float) -> None:
+        x = np.array([tau, -rate]) / scale  # the servo held s kp: (K1) with c / s, c_v / s
         self._a = self._lambda * self._a + np.outer(x, x)
         self._b = self._lambda * self._b + x * deflection
         self.samples += 1
@@ -150,6 +164,14 @@ class StiffnessEstimator:
         return self.stiffness
 
     @property
+    def servo_scale(self) -> float:
+        """The leg servos' stiffness 0-1 to command (``soften_by = "servo"`` on a robot with a
+        stiffness command): ``kp_softened / kp_hat`` on a robot stiffer than that, else 1."""
+        if self.by_servo and self.stiffness > self._softened:
+            return self._softened / self.stiffness
+        return 1.0
+
+    @property
     def _softened(self) -> float:
         return self.nominal * (1.0 + self.cfg.soften_margin)
 
@@ -159,7 +181,7 @@ class StiffnessEstimator:
         ``q_target + g (q_meas - q_target)`` on ``joints`` with ``g = 1 - kp_nominal / kp_hat``
         (0 when the robot is not stiffer than the nominal). A servo ``kp (u - q)`` then holds a
         load ``tau`` at ``q - q_target = tau / kp_nominal``, as the layer was designed for."""
-        if not self.cfg.soften or self.stiffness <= self._softened:
+        if not self.cfg.soften or self.by_servo or self.stiffness <= self._softened:
             return q_target
         out = np.array(q_target, dtype=float)
         g = 1.0 - self._softened / self.stiffness

@@ -101,6 +101,7 @@ class TickRecord:
     com_offset_x: float = NAN  # the repetitive correction added to the commanded CoM (world)
     com_offset_y: float = NAN
     stiffness_est: float = NAN  # the balance layer's servo stiffness estimate [N m/rad] (eq. K3)
+    stiffness_scale: float = 1.0  # the leg servos' stiffness command (soften_by = "servo")
     # truth over the control period that ended at t_truth (period_moments; NaN if unresolved)
     zmp_period_mean_x: float = NAN  # truth: the true ZMP's time mean over the period
     zmp_period_mean_y: float = NAN  # truth

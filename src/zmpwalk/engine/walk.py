@@ -20,8 +20,9 @@ Each tick ``k``:
    estimated deviation, and moves the swinging foot in step 6 when the ankles cannot hold it;
    add the balance stabilizer's IMU feedback to the support ankle (:mod:`zmpwalk.nao.stabilizer`),
    make a robot stiffer than the nominal one act as it (:mod:`zmpwalk.balance.stiffness`, the
-   servo stiffness estimated every tick), optionally keep the targets within the servos' speed
-   limits (:mod:`zmpwalk.nao.rate_limit`) and command the joints; step the robot. The swing foot's
+   servo stiffness estimated every tick, the leg servos' stiffness command lowered), optionally
+   keep the targets within the servos' speed limits (:mod:`zmpwalk.nao.rate_limit`) and command
+   the joints; step the robot. The swing foot's
    frame and the balance layer's per-leg loads change continuously across the changes of
    support (:mod:`zmpwalk.engine.transitions`).
 
@@ -44,11 +45,11 @@ from zmpwalk.balance.timing import StepClock, retime_swing
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
+from zmpwalk.engine.stance import standing_posture
 from zmpwalk.engine.transitions import blend_pose, double_support_progress, swing_frame_weight
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.gait.footsteps import Footstep
-from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.gait.target import steps_to_target
 from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.model.cart_table import CartTable
@@ -70,8 +71,6 @@ from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
 
 __all__ = ["WalkEngine", "LOG_COLUMNS", "standing_posture"]
 
-
-
 _SOFTENED = np.concatenate([nao.LEG_INDEX[s] for s in nao.SIDES])  # the leg joints (K4)
 
 
@@ -79,32 +78,6 @@ def _step_at(plan, k: int):
     """The step in progress at tick ``k`` (in double support: the next one; None after the last)."""
     j = int(plan.step_of[k])
     return None if j < 0 else plan.steps[j]
-
-
-def standing_posture(cfg: Config, base_posture: np.ndarray) -> np.ndarray:
-    """Joint angles of the start stance with the CoM at ``com_height`` above the reference ZMP.
-
-    Starting with the CoM right above the plan's first reference ZMP means the controllers start
-    at equilibrium (a CoM 2 cm off its reference would ask for a violent first correction).
-    """
-    planner = FootstepPlanner(cfg.gait, 1, (0.0, 0.0, 0.0), ts=cfg.model.ts)
-    plan = planner.plan
-    poses = plan.foot_poses(0)
-    ref = plan.window(0, 1)
-    ik = WholeBodyIK(base_posture, iterations=20, torso_pitch=cfg.engine.torso_pitch)
-    sol = ik.solve(
-        np.array([ref.zmp_x[0], ref.zmp_y[0], cfg.model.com_height]),
-        pose_matrix(poses["left"][1], poses["left"][0]),
-        pose_matrix(poses["right"][1], poses["right"][0]),
-        0.0,
-        check=True,
-    )
-    if sol.clipped or not sol.com_error < 1e-6:
-        raise ValueError(
-            f"model.com_height = {cfg.model.com_height} m cannot be reached standing "
-            f"(CoM error {sol.com_error:.3g} m, joint limits hit: {sol.clipped})"
-        )
-    return sol.q
 
 
 class WalkEngine:
@@ -204,8 +177,11 @@ class WalkEngine:
         if self.balance is not None and cfg.stiffness.enabled:
             self.stiffness = StiffnessEstimator(
                 cfg.stiffness, cfg.balance.joint_stiffness, cfg.model.ts, self._fsr_delay,
-                self.body.total_mass * cfg.model.gravity,
+                self.body.total_mass * cfg.model.gravity, servo=robot.has_stiffness,
             )  # fmt: skip
+        self._servo_scale = 1.0  # the leg stiffness command, relative to the walk's start
+        if self.stiffness is not None and self.stiffness.by_servo:
+            self._leg_stiffness = robot.stiffness[_SOFTENED]
 
     @property
     def plan(self):
@@ -368,9 +344,15 @@ class WalkEngine:
             return
         self.stiffness.update(
             frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
-            (frame.cop_left, frame.cop_right),
+            (frame.cop_left, frame.cop_right), self._servo_scale,
         )  # fmt: skip
         self.balance.stiffness = self.stiffness.effective
+        scale = self.stiffness.servo_scale  # 1 unless softened through the servos
+        if scale != self._servo_scale and (abs(scale - self._servo_scale) > 1e-3 or scale == 1):
+            stiffness = self.robot.stiffness
+            stiffness[_SOFTENED] = self._leg_stiffness * scale
+            self.robot.set_stiffness(stiffness)
+            self._servo_scale = scale
 
     def _servo_targets(self, q_cmd, frame, support, swing) -> np.ndarray:
         """The targets sent: the ankle stabilizer's IMU feedback, the softening of a robot
@@ -590,4 +572,5 @@ class WalkEngine:
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
             stiffness_est=math.nan if self.stiffness is None else self.stiffness.stiffness,
+            stiffness_scale=self._servo_scale,
         )  # fmt: skip

@@ -49,7 +49,7 @@ from zmpwalk.lola.protocol import (
     to_project_joints,
 )
 from zmpwalk.nao import description as nao
-from zmpwalk.nao.interface import JointTargets, Robot, SensorFrame
+from zmpwalk.nao.interface import JointTargets, Robot, SensorFrame, stiffness_array
 
 __all__ = ["LolaRobot", "LolaConnectionError", "DEFAULT_SOCKET", "PERIOD"]
 
@@ -93,6 +93,7 @@ class LolaRobot(Robot):
     """
 
     has_truth = False
+    has_stiffness = True
 
     def __init__(self, path: str = DEFAULT_SOCKET, cfg: LolaConfig | None = None,
                  min_foot_load: float = 1.0):  # fmt: skip
@@ -212,12 +213,15 @@ class LolaRobot(Robot):
         new[_JOINT_INDEX["RHipYawPitch"]] = new[_JOINT_INDEX["LHipYawPitch"]]
         self._target = new
 
+    @property
+    def stiffness(self) -> np.ndarray:
+        return to_project_joints(self._stiffness)
+
     def set_stiffness(self, stiffness) -> None:
-        """Stiffness 0-1 of every joint (a number or (25,) in LoLA order), from the next step."""
-        s = np.broadcast_to(np.asarray(stiffness, dtype=float), (N_LOLA,)).copy()
-        if not np.all(np.isfinite(s)) or s.min() < 0.0 or s.max() > 1.0:
-            raise ValueError("stiffness must be within 0..1")
-        self._stiffness = s
+        """Stiffness 0-1 per joint (a number, a mapping name -> value or (26,) in
+        ``joint_names`` order; :func:`~zmpwalk.nao.interface.stiffness_array`), sent from the
+        next step as LoLA's ``Stiffness``."""
+        self._stiffness = to_lola_joints(stiffness_array(stiffness, self.stiffness))
 
     def step(self) -> None:
         """Hand the command to the I/O thread for the current frame; block until the next one."""
@@ -245,7 +249,7 @@ class LolaRobot(Robot):
         duration = self.cfg.start_blend_s if duration is None else float(duration)
         goal = np.array(posture, dtype=float)
         start = self.read().q.copy()
-        s0 = np.array(self._raw.stiffness, dtype=float)
+        s0 = to_project_joints(self._raw.stiffness)
         n = max(1, int(round(duration / PERIOD)))
         for i in range(1, n + 1):
             if self.stop_reason is not None or self.fallen:

@@ -44,6 +44,7 @@ from zmpwalk.lola.protocol import (
     decode_actuators,
     encode_sensors,
     to_lola_joints,
+    to_project_joints,
 )
 from zmpwalk.nao import description as nao
 
@@ -82,9 +83,6 @@ class LolaSimServer:
         self.chest_press_at = chest_press_at
         q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
         self.robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0)
-        m = self.robot.model
-        self._act_lola = np.array([LOLA_JOINTS.index(m.actuator(i).name) for i in range(m.nu)])
-        self._kp = m.actuator_gainprm[:, 0].copy()
         self._stiffness = np.ones(N_LOLA)
         self._position = to_lola_joints(q0)
         self.stats = {
@@ -132,10 +130,7 @@ class LolaSimServer:
             q[_PROJECT[name]] = self._position[i]
         q[_PROJECT["RHipYawPitch"]] = q[_PROJECT["LHipYawPitch"]]
         self.robot.command(q)
-        m = self.robot.model
-        kp = self._kp * self._stiffness[self._act_lola]
-        m.actuator_gainprm[:, 0] = kp
-        m.actuator_biasprm[:, 1] = -kp
+        self.robot.set_stiffness(to_project_joints(self._stiffness))
 
     def _step(self) -> None:
         self.robot.step()

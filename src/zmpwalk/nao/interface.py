@@ -27,9 +27,34 @@ import numpy as np
 
 from zmpwalk.nao import description as nao
 
-__all__ = ["Robot", "SensorFrame", "GroundTruth", "JointTargets"]
+__all__ = ["Robot", "SensorFrame", "GroundTruth", "JointTargets", "stiffness_array"]
 
 JointTargets = Mapping[str, float] | np.ndarray
+
+
+def stiffness_array(stiffness, current: np.ndarray) -> np.ndarray:
+    """A stiffness command as (26,) ``nao.JOINT_NAMES`` order: a number (every joint), a mapping
+    name -> value (others keep ``current``) or a (26,) array; each value within 0..1;
+    ``RHipYawPitch`` follows ``LHipYawPitch`` (one motor)."""
+    n = len(nao.JOINT_NAMES)
+    if isinstance(stiffness, Mapping):
+        out = np.array(current, dtype=float)
+        for name, value in stiffness.items():
+            if name not in nao.JOINT_INDEX:
+                raise ValueError(
+                    f"unknown joint {name!r} (allowed: {', '.join(nao.JOINT_NAMES)})"
+                )
+            out[nao.JOINT_INDEX[name]] = float(value)
+    else:
+        arr = np.asarray(stiffness, dtype=float)
+        if arr.shape not in ((), (n,)):
+            raise ValueError(f"stiffness must be a number, a mapping or have shape ({n},), "
+                             f"got shape {arr.shape}")  # fmt: skip
+        out = np.broadcast_to(arr, (n,)).copy()
+    if not np.all(np.isfinite(out)) or out.min() < 0.0 or out.max() > 1.0:
+        raise ValueError(f"stiffness must be within 0..1 (finite), got {out.tolist()}")
+    out[nao.JOINT_INDEX["RHipYawPitch"]] = out[nao.JOINT_INDEX["LHipYawPitch"]]
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,6 +167,8 @@ class Robot(abc.ABC):
     """Whether :meth:`truth` exists (the simulator: yes; a real robot: no)."""
     stop_reason: str | None = None
     """Set by a backend that stopped the run by itself (e.g. a real robot's stop button)."""
+    has_stiffness: bool = False
+    """Whether :meth:`set_stiffness` scales the servos' position gain (the simulator, LoLA)."""
 
     @property
     @abc.abstractmethod
@@ -184,6 +211,17 @@ class Robot(abc.ABC):
     def truth(self) -> GroundTruth:
         """Simulation-only ground truth of the current tick (only if :attr:`has_truth`)."""
         raise NotImplementedError(f"{type(self).__name__} has no ground truth (has_truth False)")
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """The stiffness 0-1 commanded per joint (26,), ``joint_names`` order (1: full gain)."""
+        return np.ones(len(self.joint_names))
+
+    def set_stiffness(self, stiffness) -> None:
+        """Scale the servos' position gain from the next :meth:`step`: a number, a mapping
+        name -> value or a (26,) array, each within 0..1 (:func:`stiffness_array`). Only where
+        :attr:`has_stiffness`."""
+        raise NotImplementedError(f"{type(self).__name__} has no stiffness command")
 
     def command_legs(self, left: np.ndarray, right: np.ndarray) -> None:
         """Command the 6 angles of each leg (``nao.LEG_JOINTS`` order: HipYawPitch, HipRoll,

@@ -5,7 +5,8 @@ advances one control period (10 ms = 10 physics steps) with the servo targets he
 (zero-order hold, as NAO's 100 Hz joint commands), then reads the sensors once.
 
 Servos (:mod:`zmpwalk.sim.mujoco.mjcf`): MuJoCo position actuators, torque
-``kp (q* - q) - kv q_dot`` clipped to the joint's torque limit. Commanded targets are clipped to the
+``s kp (q* - q) - kv q_dot`` clipped to the joint's torque limit (``s``: the joint's stiffness
+0-1, :meth:`MujocoNao.set_stiffness`, 1 after a reset). Commanded targets are clipped to the
 joint range and their
 rate to the joint's ``velocity_limit`` (json: the motors' no-load speed): a target moves at most
 ``velocity_limit * control_dt`` per tick. With ``RobotConfig.command_delay_ticks = N`` the
@@ -34,7 +35,7 @@ import numpy as np
 
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
-from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame
+from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame, stiffness_array
 from zmpwalk.nao.posture import crouch_posture
 from zmpwalk.sim.health import PhysicsHealth
 from zmpwalk.sim.mujoco import mjcf, require_mujoco
@@ -92,6 +93,7 @@ class MujocoNao(Robot):
     """
 
     has_truth = True
+    has_stiffness = True
 
     def __init__(
         self,
@@ -122,6 +124,8 @@ class MujocoNao(Robot):
         self._act_index = np.array(
             [JOINT_INDEX[m.actuator(i).name] for i in range(m.nu)], dtype=int
         )
+        self._kp = m.actuator_gainprm[:, 0].copy()  # the servos' gains at stiffness 1
+        self._stiffness = np.ones(len(nao.JOINT_NAMES))
         self._left_hyp = JOINT_INDEX["LHipYawPitch"]
         self._right_hyp = JOINT_INDEX["RHipYawPitch"]
         self._sole_site = {s: m.site(mjcf.SOLE_SITES[s]).id for s in SIDES}
@@ -153,8 +157,7 @@ class MujocoNao(Robot):
         self._disturbances: list[Push] = []
         for d in disturbances:
             self.add_disturbance(d)
-        self._renderer: mujoco.Renderer | None = None
-        self._camera: mujoco.MjvCamera | None = None
+        self._renderer = None  # the offscreen camera of render_frame
         self._viewer = None
         self._health = PhysicsHealth()
         self.reset(posture)
@@ -185,6 +188,7 @@ class MujocoNao(Robot):
         self._applied = q.copy()
         self._pending = collections.deque(q.copy() for _ in range(self.cfg.command_delay_ticks))
         d.ctrl[:] = q[self._act_index]
+        self.set_stiffness(1.0)
         mujoco.mj_forward(m, d)
         self._tick = 0
         self._fallen = False
@@ -257,6 +261,18 @@ class MujocoNao(Robot):
         self._target += new
         if not self._pending:
             self.data.ctrl[:] = self._target[self._act_index]
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        return self._stiffness.copy()
+
+    def set_stiffness(self, stiffness) -> None:
+        """Stiffness 0-1 per joint scales the servo's ``kp`` (not ``kv``: the motor's damping
+        stays, as at stiffness 0 on the LoLA server); in force from the next :meth:`step`."""
+        self._stiffness = stiffness_array(stiffness, self._stiffness)
+        kp = self._kp * self._stiffness[self._act_index]
+        self.model.actuator_gainprm[:, 0] = kp
+        self.model.actuator_biasprm[:, 1] = -kp
 
     def step(self) -> None:
         """Advance one control period: ``substeps`` physics steps with the servo targets held.
@@ -370,29 +386,12 @@ class MujocoNao(Robot):
     # -------------------------------------------------------------- viewing
     def render_frame(self, width: int = 640, height: int = 480) -> np.ndarray:
         """An RGB image (height, width, 3) from a camera following the torso (offscreen;
-        set ``MUJOCO_GL=egl`` when headless)."""
-        if not (0 < width <= 1280 and 0 < height <= 720):
-            raise ValueError(f"frame size must be within 1280x720, got {width}x{height}")
-        r = self._renderer
-        if r is None or r.width != width or r.height != height:
-            if r is not None:
-                r.close()
-            try:
-                self._renderer = r = mujoco.Renderer(self.model, height=height, width=width)
-            except Exception as exc:  # noqa: BLE001 - no OpenGL context: say how to get one
-                self._renderer = None
-                raise RuntimeError(
-                    f"MuJoCo cannot render offscreen (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
-                    f"{exc}); headless rendering needs MUJOCO_GL=egl set before mujoco is imported"
-                ) from exc
-            cam = mujoco.MjvCamera()
-            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-            cam.distance, cam.azimuth, cam.elevation = 1.1, 135.0, -15.0
-            self._camera = cam
-        torso = self.data.xpos[self._torso]
-        self._camera.lookat[:] = (torso[0], torso[1], 0.2)
-        r.update_scene(self.data, camera=self._camera)
-        return r.render()
+        set ``MUJOCO_GL=egl`` when headless; :class:`~zmpwalk.sim.mujoco.video.TorsoCamera`)."""
+        if self._renderer is None:
+            from zmpwalk.sim.mujoco.video import TorsoCamera
+
+            self._renderer = TorsoCamera(self.model, self.data, self._torso)
+        return self._renderer.render(width, height)
 
     def open_viewer(self, key_callback=None) -> bool:
         """Open the passive ``mujoco.viewer`` if a display exists; returns whether it opened.

@@ -2,11 +2,51 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VideoWriter"]
+__all__ = ["VideoWriter", "TorsoCamera"]
+
+
+class TorsoCamera:
+    """Offscreen frames of a MuJoCo model from a free camera following a body (the torso)."""
+
+    def __init__(self, model, data, body: int):
+        self.model, self.data, self.body = model, data, int(body)
+        self._renderer = None
+        self._camera = None
+
+    def render(self, width: int = 640, height: int = 480) -> np.ndarray:
+        """An RGB image (height, width, 3); a new size re-creates the renderer."""
+        import mujoco
+
+        if not (0 < width <= 1280 and 0 < height <= 720):
+            raise ValueError(f"frame size must be within 1280x720, got {width}x{height}")
+        r = self._renderer
+        if r is None or r.width != width or r.height != height:
+            self.close()
+            try:
+                self._renderer = r = mujoco.Renderer(self.model, height=height, width=width)
+            except Exception as exc:  # noqa: BLE001 - no OpenGL context: say how to get one
+                raise RuntimeError(
+                    f"MuJoCo cannot render offscreen (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
+                    f"{exc}); headless rendering needs MUJOCO_GL=egl set before mujoco is imported"
+                ) from exc
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            cam.distance, cam.azimuth, cam.elevation = 1.1, 135.0, -15.0
+            self._camera = cam
+        torso = self.data.xpos[self.body]
+        self._camera.lookat[:] = (torso[0], torso[1], 0.2)
+        r.update_scene(self.data, camera=self._camera)
+        return r.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
 
 class VideoWriter:
