@@ -125,8 +125,8 @@ def test_no_estimate_without_single_support_and_prior_without_data():
 @pytest.mark.slow
 def test_stiff_robot_walk_estimates_its_stiffness_and_tracks(tmp_path):
     """kp 200 (four times the nominal): the estimate lands within 30 % and, softened to the
-    nominal robot, the walk tracks within the issue's 20 mm on both axes (without the estimate:
-    45 / 23 mm on this walk)."""
+    nominal robot through the servos' stiffness, the walk tracks within the issue's 20 mm on
+    both axes (without the estimate: 45 / 23 mm on this walk)."""
     from zmpwalk.config import Config, config_from_mapping, config_to_mapping
     from zmpwalk.engine.run import run_walk
 
@@ -136,6 +136,9 @@ def test_stiff_robot_walk_estimates_its_stiffness_and_tracks(tmp_path):
     m = run_walk(config_from_mapping(data), tmp_path, progress=False, plots=False)
     assert not m["fell"]
     assert m["stiffness_estimate"] == pytest.approx(200.0, rel=0.3)
+    # softened through the servos: the command is the softened gain over the estimate
+    softened = 50.0 * (1 + StiffnessConfig().soften_margin)
+    assert m["leg_stiffness_command"] == pytest.approx(softened / m["stiffness_estimate"], abs=1e-3)
     assert m["zmp_rmse_m"]["y"] < 0.020 and m["zmp_rmse_m"]["x"] < 0.020
 
 
@@ -198,6 +201,9 @@ def test_servo_softening_commands_the_nominal_gain_and_leaves_the_targets():
     assert _servo_under_load(200.0 * est.servo_scale, 1.5, load, est) == pytest.approx(
         load / 60.0, rel=1e-3
     )
+    est.stiffness = 400.0  # beyond 1 / servo_floor: the floor holds, the layer knows it
+    assert est.servo_scale == cfg.servo_floor == 0.25
+    assert est.effective == pytest.approx(100.0)
     est.stiffness = 55.0  # within the margin
     assert est.servo_scale == 1.0
     for other in (StiffnessConfig(soften_by="targets"), StiffnessConfig(soften=False)):
@@ -205,3 +211,27 @@ def test_servo_softening_commands_the_nominal_gain_and_leaves_the_targets():
     no_command = StiffnessEstimator(cfg, 50.0, TS, 5, 52.0, servo=False)  # a robot without one
     no_command.stiffness = 200.0
     assert no_command.servo_scale == 1.0 and no_command.soften(q, q + 1.0, LEFT) is not q
+
+
+@pytest.mark.parametrize(
+    "soften_by, is_gain, by_servo",
+    [("auto", True, True), ("auto", False, False), ("servo", False, True),
+     ("targets", True, False)],  # fmt: skip
+)
+def test_the_engine_softens_through_the_servos_where_the_command_is_a_gain(
+    soften_by, is_gain, by_servo, monkeypatch
+):
+    """``auto``: the servos' stiffness command where it scales the gain (the simulator), the
+    targets on a robot whose command is not known to (a real NAO through LoLA)."""
+    from zmpwalk.config import Config, config_from_mapping, config_to_mapping
+    from zmpwalk.engine.walk import WalkEngine, standing_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    monkeypatch.setattr(MujocoNao, "stiffness_is_gain", is_gain)
+    data = config_to_mapping(Config())
+    data["engine"].update(controller="preview", steps=2)
+    data["stiffness"]["soften_by"] = soften_by
+    cfg = config_from_mapping(data)
+    q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+    engine = WalkEngine(cfg, MujocoNao(cfg.robot, cfg.sensors, posture=q0), q0)
+    assert engine.stiffness.by_servo is by_servo

@@ -273,10 +273,18 @@ class StiffnessConfig:
         "deflection back into the leg targets so the servos act as the nominal stiffness (K4)",
     )  # fmt: skip
     soften_by: str = param(
-        "servo", choices=("servo", "targets"),
-        doc="how a stiffer robot is softened: lower the leg servos' stiffness command (its gain; "
-        "on a robot without a stiffness command: targets), or feed the deflection back into "
-        "the targets once per tick (K4: the servo keeps its full gain within the tick)",
+        "auto", choices=("auto", "servo", "targets"),
+        doc="how a stiffer robot is softened: servo lowers the leg servos' stiffness command "
+        "(their gain at every instant), targets feeds the deflection back into the targets once "
+        "per tick (K4: within the tick the servo keeps its full gain); auto: servo where the "
+        "robot's stiffness command is known to scale the gain (the simulator), else targets "
+        "(a real NAO: its boards' stiffness is not documented as a gain)",
+    )  # fmt: skip
+    servo_floor: float = param(
+        0.25, gt=0.0, le=1.0,
+        doc="the lowest leg stiffness commanded (soften_by = servo): a robot estimated stiffer "
+        "than 1 / servo_floor times the softened gain stays stiffer (safety: a real NAO whose "
+        "Stiffness limits torque rather than scaling the gain must still carry its weight)",
     )  # fmt: skip
     soften_margin: float = param(
         0.3, ge=0.0, le=10.0,

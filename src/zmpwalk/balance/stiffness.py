@@ -28,13 +28,14 @@ give ``theta = (c, c_v)`` and the estimate ``kp_hat = 1 / c`` (K3), kept within
 is the batch least squares of (K1) (the same solution without prior or forgetting).
 
 A robot estimated stiffer than the nominal one is softened to it (K4), one of two ways
-(``stiffness.soften_by``): ``servo`` commands the leg servos a stiffness ``s = kp_nominal /
-kp_hat < 1`` (:meth:`Robot.set_stiffness`, which scales the servo's gain, taken as
-proportional: ``s kp``), so the servo is the nominal one at every instant of the tick; each
-sample of (K1) then shows ``c / s`` and is divided by the ``s`` in force, which keeps
-``kp_hat`` the servo's own gain (the estimate does not chase its own softening). ``targets``
-feeds the encoders' deflection back into the targets, ``q_target + g (q_meas - q_target)``,
-once per tick: the servo acts with its full gain on the motion within the tick.
+(``stiffness.soften_by``; ``auto``: the first where the stiffness command is a gain, the
+simulator's). ``servo`` commands the leg servos a stiffness ``s = kp_nominal / kp_hat < 1``
+(at least ``servo_floor``; :meth:`Robot.set_stiffness`, taken as scaling the gain to
+``s kp``), so the servo is the nominal one at every instant of the tick; each sample of (K1)
+then shows ``c / s`` and is divided by the ``s`` in force, which keeps ``kp_hat`` the servo's
+own gain (the estimate does not chase its own softening). ``targets`` feeds the encoders'
+deflection back into the targets, ``q_target + g (q_meas - q_target)``, once per tick: the
+servo acts with its full gain on the motion within the tick.
 """
 
 from __future__ import annotations
@@ -86,8 +87,9 @@ class StiffnessEstimator:
         fsr_delay: ticks by which the FSR readings lag the encoders
             (``estimation.fsr_delay_samples``).
         weight: the robot's weight [N] (samples with less total load are not used).
-        servo: whether the robot takes a stiffness command (``Robot.has_stiffness``): with
-            ``soften_by = "servo"`` the softening is then :attr:`servo_scale`, else K4's targets.
+        servo: whether to soften through the servos' stiffness command (the engine's choice
+            from ``soften_by`` and the robot): the softening is then :attr:`servo_scale`, else
+            K4's targets.
     """
 
     def __init__(
@@ -99,7 +101,7 @@ class StiffnessEstimator:
         if fsr_delay < 0:
             raise ValueError(f"fsr_delay must be >= 0 ticks, got {fsr_delay!r}")
         self.cfg = cfg
-        self.by_servo = bool(servo) and cfg.soften and cfg.soften_by == "servo"
+        self.by_servo = bool(servo) and cfg.soften and cfg.soften_by != "targets"
         self.nominal = float(nominal)
         self.ts = ts
         self.weight = float(weight)
@@ -157,8 +159,11 @@ class StiffnessEstimator:
 
     @property
     def effective(self) -> float:
-        """The stiffness the robot shows with :meth:`soften` applied [N m/rad]: the estimate,
-        at most the nominal one when ``soften`` is on."""
+        """The stiffness the robot shows with the softening applied [N m/rad]: the estimate,
+        at most the softened one (``soften``; through the servos at least ``servo_floor``
+        times the estimate)."""
+        if self.by_servo:
+            return self.stiffness * self.servo_scale
         if self.cfg.soften:
             return min(self.stiffness, self._softened)
         return self.stiffness
@@ -166,9 +171,10 @@ class StiffnessEstimator:
     @property
     def servo_scale(self) -> float:
         """The leg servos' stiffness 0-1 to command (``soften_by = "servo"`` on a robot with a
-        stiffness command): ``kp_softened / kp_hat`` on a robot stiffer than that, else 1."""
+        stiffness command): ``kp_softened / kp_hat``, at least ``servo_floor``, on a robot
+        stiffer than that; else 1."""
         if self.by_servo and self.stiffness > self._softened:
-            return self._softened / self.stiffness
+            return max(self._softened / self.stiffness, self.cfg.servo_floor)
         return 1.0
 
     @property

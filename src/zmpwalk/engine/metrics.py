@@ -450,6 +450,9 @@ def summarize_walk(
         "stiffness_estimate": (
             _last_finite(col(COL.stiffness_est)) if COL.stiffness_est in log else None
         ),
+        "leg_stiffness_command": (  # the softening through the servos (stiffness.soften_by)
+            _last_finite(col(COL.stiffness_scale)) if COL.stiffness_scale in log else None
+        ),
         "ticks": int(n),
         "duration_s": sim_time,
         "wall_time_s": float(wall_time_s),

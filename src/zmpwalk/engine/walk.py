@@ -177,7 +177,8 @@ class WalkEngine:
         if self.balance is not None and cfg.stiffness.enabled:
             self.stiffness = StiffnessEstimator(
                 cfg.stiffness, cfg.balance.joint_stiffness, cfg.model.ts, self._fsr_delay,
-                self.body.total_mass * cfg.model.gravity, servo=robot.has_stiffness,
+                self.body.total_mass * cfg.model.gravity, servo=robot.has_stiffness
+                and (cfg.stiffness.soften_by == "servo" or robot.stiffness_is_gain),
             )  # fmt: skip
         self._servo_scale = 1.0  # the leg stiffness command, relative to the walk's start
         if self.stiffness is not None and self.stiffness.by_servo:

@@ -93,7 +93,7 @@ class LolaRobot(Robot):
     """
 
     has_truth = False
-    has_stiffness = True
+    has_stiffness = True  # LoLA's Stiffness (not documented as a gain: stiffness_is_gain False)
 
     def __init__(self, path: str = DEFAULT_SOCKET, cfg: LolaConfig | None = None,
                  min_foot_load: float = 1.0):  # fmt: skip

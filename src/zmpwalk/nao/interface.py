@@ -168,7 +168,10 @@ class Robot(abc.ABC):
     stop_reason: str | None = None
     """Set by a backend that stopped the run by itself (e.g. a real robot's stop button)."""
     has_stiffness: bool = False
-    """Whether :meth:`set_stiffness` scales the servos' position gain (the simulator, LoLA)."""
+    """Whether :meth:`set_stiffness` exists (the simulator, LoLA)."""
+    stiffness_is_gain: bool = False
+    """Whether the stiffness command scales the servos' position gain (the simulator; NAO's
+    motor boards are not documented to do that)."""
 
     @property
     @abc.abstractmethod
@@ -218,8 +221,8 @@ class Robot(abc.ABC):
         return np.ones(len(self.joint_names))
 
     def set_stiffness(self, stiffness) -> None:
-        """Scale the servos' position gain from the next :meth:`step`: a number, a mapping
-        name -> value or a (26,) array, each within 0..1 (:func:`stiffness_array`). Only where
+        """The servos' stiffness from the next :meth:`step`: a number, a mapping name -> value
+        or a (26,) array, each within 0..1 (:func:`stiffness_array`). Only where
         :attr:`has_stiffness`."""
         raise NotImplementedError(f"{type(self).__name__} has no stiffness command")
 

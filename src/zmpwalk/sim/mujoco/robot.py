@@ -93,7 +93,7 @@ class MujocoNao(Robot):
     """
 
     has_truth = True
-    has_stiffness = True
+    has_stiffness = stiffness_is_gain = True
 
     def __init__(
         self,
