@@ -48,21 +48,28 @@ def test_clip_to_sole_in_a_rotated_foot():
     assert p == pytest.approx([0.14, 0.2])
 
 
-def test_leg_torques_equal_the_virtual_work_of_the_force():
+@pytest.mark.parametrize("side, q", [
+    ("left", [0.0, 0.05, -0.45, 0.9, -0.45, -0.05]),
+    ("right", [-0.3, -0.2, -0.6, 1.2, -0.5, 0.15]),
+    ("left", [0.4, 0.3, -0.2, 0.4, 0.3, -0.3]),
+])  # fmt: skip
+def test_leg_torques_equal_the_virtual_work_of_the_force(side, q):
     rng = np.random.default_rng(3)
-    q = np.array([0.0, 0.05, -0.45, 0.9, -0.45, -0.05])
-    t = kinematics.leg_fk("left", q)
+    q = np.array(q)
+    t = kinematics.leg_fk(side, q)
     point = t[:3, 3] + t[:3, :3] @ np.array([0.03, -0.01, 0.0])
     force = rng.normal(size=3)
-    tau = design.leg_torques("left", q, point, force)
-    # independent: the work of the force over a small finite motion of each joint
+    tau = design.leg_torques(side, q, point, force)
+    # independent: the work of the force over a small motion of each joint (central difference)
     local = t[:3, :3].T @ (point - t[:3, 3])
     for j in range(6):
         dq = np.zeros(6)
-        dq[j] = 1e-4
-        t2 = kinematics.leg_fk("left", q + dq)
-        moved = t2[:3, 3] + t2[:3, :3] @ local
-        assert tau[j] == pytest.approx(force @ (moved - point) / 1e-4, rel=1e-3, abs=1e-6)
+        dq[j] = 1e-5
+        tp, tm = kinematics.leg_fk(side, q + dq), kinematics.leg_fk(side, q - dq)
+        moved = tp[:3, 3] + tp[:3, :3] @ local - tm[:3, 3] - tm[:3, :3] @ local
+        assert tau[j] == pytest.approx(force @ moved / 2e-5, rel=1e-6, abs=1e-9)
+    with pytest.raises(ValueError, match="side"):
+        design.leg_torques("middle", q, point, force)
 
 
 def test_capture_step_offset_grows_and_keeps_the_ankle_margin():

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from zmpwalk.nao import kinematics
+from zmpwalk.nao import kinematics, rotations
 
 __all__ = [
     "capture_point",
@@ -126,14 +126,14 @@ def clip_to_sole(p: np.ndarray, sole: np.ndarray, half_length: float, half_width
     return sole[:2, 3] + rot @ local
 
 
-def _ry(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+_INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 
-def _rx(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+def _moment(axis, origin, r, f) -> float:
+    """``axis . ((r - origin) x f)``: the moment of a force ``f`` at ``r`` about an axis."""
+    dx, dy, dz = r[0] - origin[0], r[1] - origin[1], r[2] - origin[2]
+    return (axis[0] * (dy * f[2] - dz * f[1]) + axis[1] * (dz * f[0] - dx * f[2])
+            + axis[2] * (dx * f[1] - dy * f[0]))  # fmt: skip
 
 
 def leg_torques(
@@ -144,39 +144,41 @@ def leg_torques(
     ``point_in_torso`` (3,): where the ground force ``force_in_torso`` (3,) [N] acts, both in the
     torso frame. Joint ``j`` (axis ``a_j`` through ``p_j``) gets ``a_j . ((r - p_j) x f)``, the
     moment of the force about its axis (positive: the direction the force turns the joint). The
-    axes and joint positions come from one forward kinematics call (the ankle frame) and the
-    chain's geometry walked back to the hip; the hip yaw-pitch, whose axis is not in that chain,
-    by a central difference of the leg's kinematics.
+    axes and joint positions are the leg's forward kinematics (the chain of
+    :func:`~zmpwalk.nao.kinematics.leg_fk`): the hip yaw-pitch axis ``(0, 1, -s) / sqrt(2)``
+    (``s`` = 1 left, -1 right), the hip roll axis after it, the thigh's pitch axis for the hip
+    pitch, knee and ankle pitch, the foot's x axis for the ankle roll; the three hip joints at
+    the hip, the others at the knee and the ankle. In plain floats (a 3x3 chain of ~60 numpy calls
+    costs ~0.4 ms here; this is a tenth).
     """
-    q = np.asarray(q_leg, dtype=float)
-    r = np.asarray(point_in_torso, dtype=float)
-    f = np.asarray(force_in_torso, dtype=float)
-    t_ankle = kinematics.leg_fk(side, q, kinematics.ANKLE)
-    r_foot, ankle = t_ankle[:3, :3], t_ankle[:3, 3]
-    r_shank = r_foot @ _rx(-q[5]) @ _ry(-q[4])  # thigh frame rotated by the knee
-    knee = ankle + kinematics.TIBIA_LENGTH * r_shank[:, 2]
-    r_thigh = r_shank @ _ry(-q[3])
-    hip = knee + kinematics.THIGH_LENGTH * r_thigh[:, 2]
-    pitch_axis = r_thigh[:, 1]
-    axes = np.array(
-        [(r_thigh @ _ry(-q[2]))[:, 0], pitch_axis, pitch_axis, pitch_axis, r_foot[:, 0]]
-    )  # hip roll, hip pitch, knee, ankle pitch, ankle roll
-    d = r - np.array([hip, hip, knee, ankle, ankle])
-    moment = np.column_stack(
-        (d[:, 1] * f[2] - d[:, 2] * f[1], d[:, 2] * f[0] - d[:, 0] * f[2],
-         d[:, 0] * f[1] - d[:, 1] * f[0])
-    )  # (r - p_j) x f, each row  # fmt: skip
-    out = np.zeros(6)
-    out[1:] = np.einsum("ij,ij->i", axes, moment)
-    eps = 1e-6  # hip yaw-pitch: the work of f over a small rotation of the whole leg
-    local = r_foot.T @ (r - ankle)
-    dq = np.zeros(6)
-    dq[0] = eps
-    tp = kinematics.leg_fk(side, q + dq, kinematics.ANKLE)
-    tm = kinematics.leg_fk(side, q - dq, kinematics.ANKLE)
-    vel = (tp[:3, :3] @ local + tp[:3, 3] - tm[:3, :3] @ local - tm[:3, 3]) / (2.0 * eps)
-    out[0] = float(vel @ f)
-    return out
+    kinematics.check_side(side)
+    q0, q1, q2, q3, q4, q5 = (float(v) for v in np.asarray(q_leg, dtype=float).reshape(6))
+    r = tuple(float(v) for v in np.asarray(point_in_torso, dtype=float).reshape(3))
+    f = tuple(float(v) for v in np.asarray(force_in_torso, dtype=float).reshape(3))
+    sign = 1.0 if side == "left" else -1.0
+    uy, uz = _INV_SQRT2, -sign * _INV_SQRT2  # the hip yaw-pitch axis (Rodrigues' rotation)
+    c, sn = math.cos(q0), math.sin(q0)
+    k = 1.0 - c
+    hyp = (c, -sn * uz, sn * uy, sn * uz, c + k * uy * uy, k * uy * uz,
+           -sn * uy, k * uy * uz, c + k * uz * uz)  # fmt: skip
+    thigh = rotations.mul_ry(rotations.mul_rx(hyp, q1), q2)
+    foot = rotations.mul_rx(rotations.mul_ry(thigh, q3 + q4), q5)
+    hip = (0.0, sign * kinematics.HIP_OFFSET_Y, -kinematics.HIP_OFFSET_Z)
+    length = kinematics.THIGH_LENGTH
+    knee = (hip[0] - length * thigh[2], hip[1] - length * thigh[5], hip[2] - length * thigh[8])
+    kx = -kinematics.TIBIA_LENGTH * math.sin(q3)  # knee -> ankle in the thigh frame: (kx, 0, kz)
+    kz = -length - kinematics.TIBIA_LENGTH * math.cos(q3)
+    ankle = (hip[0] + thigh[0] * kx + thigh[2] * kz, hip[1] + thigh[3] * kx + thigh[5] * kz,
+             hip[2] + thigh[6] * kx + thigh[8] * kz)  # fmt: skip
+    pitch = (thigh[1], thigh[4], thigh[7])
+    return np.array([
+        _moment((0.0, uy, uz), hip, r, f),
+        _moment((hyp[0], hyp[3], hyp[6]), hip, r, f),
+        _moment(pitch, hip, r, f),
+        _moment(pitch, knee, r, f),
+        _moment(pitch, ankle, r, f),
+        _moment((foot[0], foot[3], foot[6]), ankle, r, f),
+    ])  # fmt: skip
 
 
 def capture_step_offset(

@@ -108,8 +108,8 @@ class StiffnessEstimator:
         self._lambda = math.exp(-ts / cfg.forget_s)
         self._encoders = collections.deque(maxlen=fsr_delay + 1)  # (q, imu_rot, d, q_dot, s)
         self._previous_q: np.ndarray | None = None
-        self._a = np.zeros((2, 2))
-        self._b = np.zeros(2)
+        self._a = [0.0, 0.0, 0.0]  # the normal equations of (K2): A (a00, a01, a11), b (b0, b1)
+        self._b = [0.0, 0.0]
         self.samples = 0
         self.stiffness = self.nominal
 
@@ -134,25 +134,28 @@ class StiffnessEstimator:
         total = float(loads[0] + loads[1])
         if total < self.cfg.min_load * self.weight:
             return self.stiffness
+        added = self.samples
         for i, side in enumerate(nao.SIDES):
             if loads[i] >= self.cfg.single_support_share * total:
                 idx = nao.LEG_INDEX[side]
                 tau = load_torques(side, q_then[idx], cops[i], loads[i], rot_then)
                 for j in ESTIMATION_JOINTS:
                     self._add(tau[j], d_then[idx[j]], rate_then[idx[j]], s_then)
-        return self._solve()
+        return self._solve() if self.samples > added else self.stiffness
 
     def _add(self, tau: float, deflection: float, rate: float, scale: float) -> None:
-        x = np.array([tau, -rate]) / scale  # the servo held s kp: (K1) with c / s, c_v / s
-        self._a = self._lambda * self._a + np.outer(x, x)
-        self._b = self._lambda * self._b + x * deflection
+        x0, x1 = float(tau) / scale, -float(rate) / scale  # the servo held s kp: c / s, c_v / s
+        lam, a, b, d = self._lambda, self._a, self._b, float(deflection)
+        a[0], a[1], a[2] = lam * a[0] + x0 * x0, lam * a[1] + x0 * x1, lam * a[2] + x1 * x1
+        b[0], b[1] = lam * b[0] + x0 * d, lam * b[1] + x1 * d
         self.samples += 1
 
     def _solve(self) -> float:
+        """(K2) for ``c`` (the 2x2 system by Cramer's rule) and the bounded estimate (K3)."""
         w0 = self.cfg.prior_weight
-        a = self._a + np.diag([w0, self.cfg.rate_ridge])
-        b = self._b + np.array([w0 / self.nominal, 0.0])
-        c = float(np.linalg.solve(a, b)[0])
+        a00, a01, a11 = self._a[0] + w0, self._a[1], self._a[2] + self.cfg.rate_ridge
+        b0, b1 = self._b[0] + w0 / self.nominal, self._b[1]
+        c = (b0 * a11 - a01 * b1) / (a00 * a11 - a01 * a01)  # A is positive definite
         lo, hi = (self.nominal * r for r in self.cfg.bounds)
         self.stiffness = hi if c <= 1.0 / hi else min(max(1.0 / c, lo), hi)
         return self.stiffness
