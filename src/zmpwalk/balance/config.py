@@ -141,9 +141,16 @@ class BalanceConfig:
         "'hold' keeps the single support for timing_hold_single_s while the support ankle "
         "holds the capture point at the sole's outer edge (loading the inner foot would drive "
         "it outward); 'early' lands the swing foot as early as allowed for the other foot's "
-        "outward step (the two-step recovery); 'auto': hold under preview control, early "
-        "under the Laguerre LMPCs, whose plan cannot stay on a lengthened single support "
-        "(docs/walking.md, \"Pushes towards the support foot\")",
+        "outward step (the two-step recovery); 'auto': hold, except under the Laguerre LMPCs "
+        "with hold_planner = 'own' (their plan cannot stay on a lengthened single support: "
+        "early; docs/walking.md, \"Pushes towards the support foot\")",
+    )  # fmt: skip
+    hold_planner: str = param(
+        "preview", choices=("preview", "own"),
+        doc="who plans the CoM while a single support is held after a push towards the "
+        "support foot: preview control (with its inverse system) on the held plan, whatever "
+        "engine.controller is (the Laguerre LMPCs' plan runs away on a held plan clock), or the "
+        "selected controller itself",
     )  # fmt: skip
     timing_hold_single_s: float = param(
         0.5, gt=0.0, le=2.0,

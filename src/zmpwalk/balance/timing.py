@@ -19,8 +19,9 @@ next ankle absorbs (``step_margin``):
 swing's own landing; for a push towards the support foot (the swing foot may not cross in front
 of it) the other foot's outward step, ``later`` = its double and shortest single support: the
 two-step recovery, landing the swing foot early so the outward step comes sooner
-(``timing_inward = "early"``). With ``"hold"`` (the default under preview control,
-:func:`inward_mode`) such a push instead keeps the single support ``timing_hold_single_s``
+(``timing_inward = "early"``). With ``"hold"`` (the default, :func:`inward_mode`;
+under the Laguerre LMPCs preview control plans the held ticks, ``hold_planner``) such a push
+instead keeps the single support ``timing_hold_single_s``
 long: the support ankle holds the capture point at the sole's outer edge, and moving the weight
 onto the inner foot first (which the outward step needs) would drive it outward at ``omega``
 times its distance from that foot. Chosen is the
@@ -79,6 +80,7 @@ class StepClock:
         self.hold = 0
         self.warp: SwingWarp | None = None
         self.retimed: list[tuple[int, int]] = []
+        self.held_inward: int | None = None  # a swing held for a push towards the support foot
 
     def phase(self, step: int | None, tick: int, plan_phase: float | None) -> float | None:
         """The swing phase at real tick ``tick`` of swing ``step`` (the plan's if not re-timed)."""
@@ -189,8 +191,9 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
     if inward is not None:  # towards the support foot: hold, or the other foot's outward step
         axis = int(np.argmax(np.abs(inward)))
         if axes[axis] and e[axis] * inward[axis] > 0 and room[axis] == 0.0:
-            if inward_mode(bal.timing_inward, cfg.engine.controller) == "hold":
+            if inward_mode(bal.timing_inward, cfg.engine.controller, bal.hold_planner) == "hold":
                 n = max(round(bal.timing_hold_single_s / ts) - elapsed, planned)
+                clock.held_inward = step.index
                 return _land_in(clock, step, k, tick, phase, planned, n)
             catch[axis] = min(bal.step_max, gait.max_feet_separation - gait.feet_separation)
             later[axis] = gait.double_support_s + bal.timing_min_single_s
@@ -204,14 +207,15 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
     return _land_in(clock, step, k, tick, phase, planned, n)
 
 
-def inward_mode(mode: str, controller: str) -> str:
-    """``balance.timing_inward`` for ``controller``: ``"auto"`` is ``"hold"`` under preview
-    control and ``"early"`` under the Laguerre LMPCs (their commanded capture point is
-    committed to the next foot by mid-swing: held on the support foot, the constrained QP has
-    no solution and the relaxed plan runs away)."""
+def inward_mode(mode: str, controller: str, hold_planner: str = "preview") -> str:
+    """``balance.timing_inward`` for ``controller``: ``"auto"`` is ``"hold"``, except under the
+    Laguerre LMPCs planning the held single support themselves (``hold_planner = "own"``):
+    ``"early"`` (their commanded capture point is committed to the next foot by mid-swing:
+    held on the support foot, the constrained QP has no solution and the relaxed plan runs
+    away; with ``hold_planner = "preview"`` preview control plans the held ticks)."""
     if mode != "auto":
         return mode
-    return "hold" if controller == "preview" else "early"
+    return "hold" if controller == "preview" or hold_planner == "preview" else "early"
 
 
 def _land_in(clock, step, k: int, tick: int, phase: float, planned: int, n: int) -> int:

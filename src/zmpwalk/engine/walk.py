@@ -101,6 +101,11 @@ class WalkEngine:
         eng = cfg.engine
         self.model = CartTable.from_config(cfg.model)
         self.controller = build_controller(eng.controller, self.model, cfg)
+        self.hold_planner = None  # plans the CoM on a single support held for an inward push
+        if cfg.balance.enabled and cfg.balance.hold_planner == "preview" and (
+            eng.controller != "preview"
+        ):
+            self.hold_planner = build_controller("preview", self.model, cfg)
         gait = cfg.gait
         if cfg.balance.enabled and cfg.balance.step_adjustment:  # room for both corrections
             gait = dataclasses.replace(
@@ -278,6 +283,12 @@ class WalkEngine:
             self.ticks - self._swing_began[1], fs.trajectory.matrix(phase)[:2, 3],
         )  # fmt: skip
         return self.k
+
+    def _held_inward(self, fs) -> bool:
+        """Whether this tick's swing is held for a push towards the support foot and the hold
+        planner plans it (``balance.timing_inward``, ``balance.hold_planner``)."""
+        return (self.hold_planner is not None and self.clock.hold > 0
+                and self.clock.held_inward == fs.step_index)  # fmt: skip
 
     def _next_foot_state(self):
         """The plan's contact state at the next tick, on the plan clock (held while a swing is
@@ -506,7 +517,10 @@ class WalkEngine:
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
         x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
-        u = self.controller.step(x_ctrl, window, self._observe(com_enc, zmp_est - zref))
+        zmp_error = self._observe(com_enc, zmp_est - zref)
+        u = self.controller.step(x_ctrl, window, zmp_error)
+        if self._held_inward(fs):  # balance.hold_planner: preview control plans the held ticks
+            u = self.hold_planner.step(x_ctrl, plan.window(k, self.hold_planner.length), zmp_error)
         controller_us = (time.perf_counter() - t0) * 1e6
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(
