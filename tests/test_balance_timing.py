@@ -110,12 +110,13 @@ def test_step_room_is_what_the_nao_step_limits_leave():
     assert room[1] == pytest.approx(0.112 - gait.min_feet_separation)
 
 
-def _retime_after(e, inward_mode: str, controller="lmpc-constrained"):
+def _retime_after(e, inward_mode: str, controller="lmpc-constrained", hold_planner="preview"):
     """retime_swing on swing 3 (support right foot, plan ticks to touchdown 130, now plan and
     real tick 110, 10 ticks after lift-off) with the layer's deviation ``e`` on the y axis;
     returns (real ticks to the touchdown after it, the clock)."""
     data = config_to_mapping(Config())
     data["balance"]["timing_inward"] = inward_mode
+    data["balance"]["hold_planner"] = hold_planner
     data["engine"]["controller"] = controller
     cfg = config_from_mapping(data)
     support = Footstep(0.0, -0.056, 0.0, "right")
@@ -137,9 +138,10 @@ def test_a_push_towards_the_support_foot_holds_or_lands_early(mode):
     (timing_min_single_s 0.2 s from lift-off, i.e. 10 ticks from now)."""
     left, clock = _retime_after(-0.08, mode)
     if mode == "hold":
-        assert left == 40 and clock.hold == 20
+        assert left == 40 and clock.hold == 20 and clock.held_inward == 3
     else:
         assert left == 10 and clock.hold == 0 and clock.skipped == 10
+        assert clock.held_inward is None
 
 
 def test_a_push_away_from_the_support_foot_is_timed_the_same_either_way():
@@ -147,7 +149,13 @@ def test_a_push_away_from_the_support_foot_is_timed_the_same_either_way():
     assert _retime_after(0.08, "hold")[0] == _retime_after(0.08, "early")[0]
 
 
-def test_auto_holds_under_preview_and_lands_early_under_the_lmpcs():
-    assert _retime_after(-0.08, "auto", "preview")[0] == _retime_after(-0.08, "hold")[0]
-    for controller in ("lmpc", "lmpc-constrained"):
-        assert _retime_after(-0.08, "auto", controller)[0] == _retime_after(-0.08, "early")[0]
+def test_auto_holds_and_lands_early_only_under_lmpcs_planning_the_hold_themselves():
+    """``auto``: hold for every controller while preview control plans the held ticks (the
+    default ``hold_planner``); the LMPCs planning them themselves land early."""
+    hold = _retime_after(-0.08, "hold")[0]
+    early = _retime_after(-0.08, "early")[0]
+    assert hold != early
+    for controller in ("preview", "lmpc", "lmpc-constrained"):
+        assert _retime_after(-0.08, "auto", controller)[0] == hold
+        own = _retime_after(-0.08, "auto", controller, hold_planner="own")[0]
+        assert own == (hold if controller == "preview" else early)

@@ -132,17 +132,23 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     assert m["fell"]
 
 
-def test_push_towards_the_support_foot_survived_by_holding_the_single_support(tmp_path):
+@pytest.mark.parametrize("controller, without", [
+    ("preview", {"timing_inward": "early"}),
+    ("lmpc-constrained", {"hold_planner": "own"}),
+])  # fmt: skip
+def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
+    tmp_path, controller, without
+):
     """2.2 N s to the right in the middle of the fifth step's single support on the right
-    foot (preview control, as benchmarks/pushes.py): the swing foot may not cross, the default
-    (``timing_inward = "auto"``: hold under preview control) keeps the single support while the
-    right ankle holds the
+    foot (as benchmarks/pushes.py): the swing foot may not cross, the default
+    (``timing_inward = "auto"``: hold) keeps the single support while the right ankle holds the
     capture point and survives; landing the swing foot early for a two-step recovery
-    (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md,
-    "Step timing")."""
+    (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md, "Step
+    timing"). Under the constrained LMPC the held ticks are planned by preview control
+    (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls."""
     from zmpwalk.gait.plan import FootstepPlanner
 
-    cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
+    cfg = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True)
     eng, ts = cfg.engine, cfg.model.ts
     plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
     step = plan.steps[4]
@@ -151,9 +157,8 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(tm
     push = Push(start=start, duration=0.1, force=(0.0, -22.0, 0.0))
     m = run_walk(cfg, tmp_path / "hold", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    early = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
-                 balance={"timing_inward": "early"})  # fmt: skip
-    m = run_walk(early, tmp_path / "early", pushes=[push], progress=False, plots=False)
+    other = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True, balance=without)
+    m = run_walk(other, tmp_path / "other", pushes=[push], progress=False, plots=False)
     assert m["fell"]
 
 
