@@ -3,7 +3,8 @@
 Runs every case with the default configuration (realistic sensors: FSR delay 50 ms, noise,
 per-foot ZMP bias) over several sensor-noise seeds, and writes ``benchmarks/walks.json`` plus a
 Markdown table on stdout (quoted in the README and docs/walking.md). Each run's folder is kept
-under ``runs/walks/``. About 25 minutes on 2 cores (``--only`` runs a subset)::
+under ``runs/walks/<case>-seed<N>`` (two processes with different ``--only`` do not share
+one). About 25 minutes on 2 cores (``--only`` runs a subset)::
 
     .venv/bin/python benchmarks/walks.py [--seeds 0 1 2 3 4] [--only rough ablation]
 """
@@ -177,7 +178,10 @@ def main(argv=None) -> int:
     results = []
     out_path = Path(args.out)
     chosen = [c for c in CASES if not args.only or any(o in c[0] for o in args.only)]
-    if args.only:
+    if not chosen:
+        ap.error(f"--only {' '.join(args.only)} matches no case (cases: "
+                 f"{'; '.join(c[0] for c in CASES)})")  # fmt: skip
+    if args.only and out_path.exists():  # the other cases' rows are kept
         names = {c[0] for c in chosen}
         results = [r for r in json.loads(out_path.read_text()) if r["case"] not in names]
     for name, engine, estimation, *robot in chosen:
@@ -193,7 +197,8 @@ def main(argv=None) -> int:
             if robot:
                 data["robot"].update(robot[0], ground_seed=seed)
             cfg = config_from_mapping(data)
-            folder = Path("runs/walks") / f"{len(results):03d}"
+            slug = "".join(ch if ch.isalnum() or ch in ".-" else "-" for ch in name)
+            folder = Path("runs/walks") / f"{slug}-seed{seed}"  # one per case and seed
             m = run_walk(cfg, folder, progress=False, overwrite=True)  # this script owns it
             row = {"case": name, "seed": seed, **{k: m.get(k) for k in KEYS}}
             results.append(row)
