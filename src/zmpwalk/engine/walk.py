@@ -284,11 +284,16 @@ class WalkEngine:
         )  # fmt: skip
         return self.k
 
-    def _held_inward(self, fs) -> bool:
-        """Whether this tick's swing is held for a push towards the support foot and the hold
-        planner plans it (``balance.timing_inward``, ``balance.hold_planner``)."""
-        return (self.hold_planner is not None and self.clock.hold > 0
-                and self.clock.held_inward == fs.step_index)  # fmt: skip
+    def _control(self, x_ctrl, window, zmp_error, fs) -> np.ndarray:
+        """The CoM jerk (2,): the controller's; while a swing is held for a push towards the
+        support foot (``balance.timing_inward``), the hold planner's (``balance.hold_planner``:
+        preview control on the held window) when there is one."""
+        u = self.controller.step(x_ctrl, window, zmp_error)
+        if (self.hold_planner is not None and self.clock.hold > 0
+                and self.clock.held_inward == fs.step_index):  # fmt: skip
+            held = self.plan.window(self.k, self.hold_planner.length)
+            u = self.hold_planner.step(x_ctrl, held, zmp_error)
+        return u
 
     def _next_foot_state(self):
         """The plan's contact state at the next tick, on the plan clock (held while a swing is
@@ -517,10 +522,7 @@ class WalkEngine:
         zref = np.array([window.zmp_x[0], window.zmp_y[0]])
         x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
         t0 = time.perf_counter()
-        zmp_error = self._observe(com_enc, zmp_est - zref)
-        u = self.controller.step(x_ctrl, window, zmp_error)
-        if self._held_inward(fs):  # balance.hold_planner: preview control plans the held ticks
-            u = self.hold_planner.step(x_ctrl, plan.window(k, self.hold_planner.length), zmp_error)
+        u = self._control(x_ctrl, window, self._observe(com_enc, zmp_est - zref), fs)
         controller_us = (time.perf_counter() - t0) * 1e6
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(
