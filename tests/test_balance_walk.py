@@ -163,18 +163,20 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
 
 
 def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
-    """2.2 N s to the left in the middle of the fifth step's swing (constrained LMPC, as
-    benchmarks/pushes.py): the recovery still rocks the robot at the end of the 10-step walk and
-    needs the full steps; the walk survives with the default (the push cancels the stop ramp)
-    and falls at the final stop when the ramp is kept (a walk that is not pushed ramps down:
-    docs/walking.md, "The stop")."""
+    """2.2 N s to the left in the middle of the eighth step's single support on the left foot
+    (constrained LMPC, 10 steps): the push towards the support foot is held (the held ticks
+    planned by preview control) and its recovery still rocks the robot at the stop; the walk
+    survives with the default (the push cancels the stop ramp) and falls after the last step's
+    lift-off when the ramp is kept (a walk that is not pushed ramps down: docs/walking.md, "The
+    stop"; the fifth round's scenario, a left push in the fifth step, no longer needs it)."""
     from zmpwalk.gait import anchoring
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(engine={"steps": 10, "controller": "lmpc-constrained"}, repetitive=True)
     eng, ts = cfg.engine, cfg.model.ts
     plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
-    step = plan.steps[4]
+    step = plan.steps[7]
+    assert step.support.side == "left"
     start = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
     push = Push(start=start, duration=0.1, force=(0.0, 22.0, 0.0))
     m = run_walk(cfg, tmp_path / "default", pushes=[push], progress=False, plots=False)
