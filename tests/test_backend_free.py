@@ -111,3 +111,24 @@ def test_core_imports_and_ticks_without_mujoco():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().endswith("ok")
+
+
+def test_a_walk_does_not_import_scipy_signal():
+    """scipy.signal takes ~1.7 s to import; only identification needs it (lfilter), so the walk
+    engine and the simulator backend must not pull it in at start-up."""
+    code = textwrap.dedent(
+        """
+        import sys
+        import zmpwalk.engine.walk, zmpwalk.engine.run, zmpwalk.sim.mujoco.robot
+        import zmpwalk.balance.repetitive, zmpwalk.identify.model
+        assert "scipy.signal" not in sys.modules, "scipy.signal imported by the walk"
+        from zmpwalk.identify.model import SecondOrderDelay  # ... but still works when used
+        p = SecondOrderDelay(mode_hz=1.7, damping=0.3, dc_gain=1.0, delay_s=0.02)
+        y = p.simulate([1.0] * 200, 0.01)
+        assert abs(y[-1] - 1.0) < 0.05, y[-1]
+        print("ok")
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("ok")

@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 __all__ = ["SecondOrderDelay", "discretize"]
 
@@ -77,6 +76,9 @@ class SecondOrderDelay:
     def simulate(self, u: np.ndarray, dt: float) -> np.ndarray:
         """Sampled response ``y[k]`` to the held input ``u[k]`` (from rest): ``y[k]`` is the CoM
         read at tick ``k``, before ``u[k]`` is commanded."""
+        from scipy.signal import lfilter  # here, not at the top: scipy.signal takes ~1.7 s to
+        # import and the walk engine (balance.repetitive) imports this module for the model only
+
         b, a = discretize(self, dt)
         return lfilter(b, a, np.asarray(u, dtype=float))
 
