@@ -11,13 +11,14 @@ from zmpwalk.sim.mujoco.disturbances import Push
 pytestmark = pytest.mark.slow
 
 
-def _cfg(engine=None, balance=None, repetitive=False) -> Config:
+def _cfg(engine=None, balance=None, repetitive=False, gait=None) -> Config:
     """8 steps at 0.14 m/s, realistic sensors, the balance layer on; the repetitive correction
     (tests/test_repetitive.py) off unless asked for: these tests are about the layer."""
     data = config_to_mapping(Config())
     data["engine"].update({"controller": "lmpc-constrained", "speed": 0.14, "steps": 8})
     data["engine"].update(engine or {})
     data["balance"].update(balance or {})
+    data["gait"].update(gait or {})
     data["repetitive"]["enabled"] = repetitive
     return config_from_mapping(data)
 
@@ -99,18 +100,21 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     ankles' gyro damping, with which the first design survives this push too (docs/walking.md,
     "Gyro damping"), on the same push backward (since the encoder capture point keeps its
     velocity across a change of support, the undamped robot loses the forward one with either
-    rule; docs/walking.md, "Step timing")."""
+    rule; docs/walking.md, "Step timing"). The comparison runs on the walk it was measured on,
+    before the seventh round's inward ZMP reference and ankle reach (on today's default both
+    rules survive 2.0-2.3 N s backward undamped and the touchdown rule falls at 2.5)."""
     push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
     m = run_walk(_cfg(engine={"steps": 10}, repetitive=True), tmp_path / "default",
                  pushes=[push], progress=False, plots=False)  # fmt: skip
     assert not m["fell"] and m["steps_completed"] == 10
     undamped = {"steps": 10, "stabilizer_gyro": (0.0, 0.0)}
+    then = {"gait": {"zmp_offset_y": 0.0}, "balance": {"step_reach": (0.5, 1.0)}}
     push = Push(start=2.36, duration=0.1, force=(-25.0, 0.0, 0.0))
-    cfg = _cfg(engine=undamped, repetitive=True)
+    cfg = _cfg(engine=undamped, repetitive=True, **then)
     m = run_walk(cfg, tmp_path / "touchdown", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    first = _cfg(engine=undamped, repetitive=True,
-                 balance={"step_rule": "grown", "push_detection": "estimate"})  # fmt: skip
+    grown = {**then["balance"], "step_rule": "grown", "push_detection": "estimate"}
+    first = _cfg(engine=undamped, repetitive=True, gait=then["gait"], balance=grown)
     m = run_walk(first, tmp_path / "grown", pushes=[push], progress=False, plots=False)
     assert m["fell"]
 
@@ -139,13 +143,15 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
 def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     tmp_path, controller, without
 ):
-    """2.2 N s to the right in the middle of the fifth step's single support on the right
+    """2.2 N s to the right at the start of the fifth step's single support on the right
     foot (as benchmarks/pushes.py): the swing foot may not cross, the default
     (``timing_inward = "auto"``: hold) keeps the single support while the right ankle holds the
     capture point and survives; landing the swing foot early for a two-step recovery
     (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md, "Step
     timing"). Under the constrained LMPC the held ticks are planned by preview control
-    (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls."""
+    (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls. (Until
+    the seventh round this was the middle of the single support; with the inward ZMP reference
+    both survive there and the start is where the hold decides.)"""
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True)
@@ -153,7 +159,7 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
     step = plan.steps[4]
     assert step.support.side == "right"
-    start = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
+    start = step.ss_begin * ts + 0.02
     push = Push(start=start, duration=0.1, force=(0.0, -22.0, 0.0))
     m = run_walk(cfg, tmp_path / "hold", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
@@ -164,11 +170,12 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
 
 def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
     """2.2 N s to the left in the middle of the eighth step's single support on the left foot
-    (constrained LMPC, 10 steps): the push towards the support foot is held (the held ticks
-    planned by preview control) and its recovery still rocks the robot at the stop; the walk
-    survives with the default (the push cancels the stop ramp) and falls after the last step's
-    lift-off when the ramp is kept (a walk that is not pushed ramps down: docs/walking.md, "The
-    stop"; the fifth round's scenario, a left push in the fifth step, no longer needs it)."""
+    (constrained LMPC, 10 steps): the push towards the support foot is held and survived, and
+    the push cancels the stop ramp, so the walk goes its full length: the commanded end pose
+    and the robot's true one are about a step's ramp share (2/3 + 1/3 of vx T, ~5 cm) further
+    than with the ramp kept (docs/walking.md, "The stop"). (Until the seventh round this walk
+    fell after the last step's lift-off with the ramp kept; on today's default the probed
+    pushes survive either way.)"""
     from zmpwalk.gait import anchoring
     from zmpwalk.gait.plan import FootstepPlanner
 
@@ -179,8 +186,12 @@ def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
     assert step.support.side == "left"
     start = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
     push = Push(start=start, duration=0.1, force=(0.0, 22.0, 0.0))
-    m = run_walk(cfg, tmp_path / "default", pushes=[push], progress=False, plots=False)
-    assert not m["fell"] and m["steps_completed"] == 10
+    full = run_walk(cfg, tmp_path / "default", pushes=[push], progress=False, plots=False)
+    assert not full["fell"] and full["steps_completed"] == 10
     monkeypatch.setattr(anchoring.SteeredPlanner, "cancel_stop_ramp", lambda self, k: False)
-    m = run_walk(cfg, tmp_path / "ramped", pushes=[push], progress=False, plots=False)
-    assert m["fell"] and m["fall_time_s"] > plan.steps[-1].ss_begin * ts
+    ramped = run_walk(cfg, tmp_path / "ramped", pushes=[push], progress=False, plots=False)
+    assert not ramped["fell"]
+    share = eng.speed * cfg.gait.step_period_s  # the ramp takes 1/3 + 2/3 of one step's advance
+    for key in ("final_pose_commanded", "final_pose_true"):
+        gained = full[key][0] - ramped[key][0]
+        assert 0.6 * share < gained < 1.4 * share, (key, gained, share)

@@ -110,7 +110,13 @@ def test_single_support_rectangle_is_the_support_sole_and_double_support_moves()
             ref.center_y[ks], s.support.y
         )
         assert np.allclose(ref.theta[ks], s.support.theta)
-        assert np.allclose(ref.zmp_x[ks], s.support.x)  # default offsets are zero
+        # the reference ZMP: the sole centre moved zmp_offset_x forward and zmp_offset_y inward
+        # (towards the other foot) in the support sole's own frame
+        inward = -1.0 if s.support.side == "left" else 1.0
+        c, sn = np.cos(s.support.theta), np.sin(s.support.theta)
+        dx, dy = CFG.zmp_offset_x, inward * CFG.zmp_offset_y
+        assert np.allclose(ref.zmp_x[ks], s.support.x + c * dx - sn * dy)
+        assert np.allclose(ref.zmp_y[ks], s.support.y + sn * dx + c * dy)
     for a, b in zip(plan.steps[:-1], plan.steps[1:], strict=True):
         ks = np.arange(a.ss_end, b.ss_begin)
         assert np.all(ref.phase[ks] == Phase.DOUBLE)
@@ -206,7 +212,8 @@ def test_initial_double_support_shifts_the_zmp_onto_the_first_support():
     tm = plan.timing
     first = plan.steps[0].support
     assert plan.zmp_y[0] == 0.0 and plan.zmp_y[tm.initial_stand - 1] == 0.0
-    assert plan.zmp_y[tm.initial_stand + tm.initial_shift - 1] == pytest.approx(first.y)
+    inward = -np.sign(first.y) * CFG.zmp_offset_y  # the reference sits inward of the sole
+    assert plan.zmp_y[tm.initial_stand + tm.initial_shift - 1] == pytest.approx(first.y + inward)
     shift = plan.zmp_y[tm.initial_stand : tm.initial_stand + tm.initial_shift]
     assert np.all(np.diff(shift) * np.sign(first.y) > 0)  # monotone transfer
 

@@ -125,6 +125,7 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         data["repetitive"]["enabled"] = False  # neither the learned correction of later
         data["gait"]["start_ramp_steps"] = 0  # nor the start ramp
         data["gait"]["stop_ramp_steps"] = 0  # nor the stop ramp
+        data["gait"]["zmp_offset_y"] = 0.0  # nor the inward ZMP reference
         data["estimation"].update(est)
         m = run_walk(config_from_mapping(data), tmp_path / name, progress=False)
         assert not m["fell"]

@@ -102,7 +102,7 @@ class BalanceConfig:
         "21 mm in x and 14 mm in y on their own)",
     )  # fmt: skip
     step_reach: tuple[float, float] = param(
-        (0.5, 1.0), ge=0.0, le=1.0,
+        (0.5, 0.75), ge=0.0, le=1.0,
         doc="touchdown rule: the share (x, y) of the sole's CoP travel the support ankle is "
         "trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls at its edge)",
     )  # fmt: skip

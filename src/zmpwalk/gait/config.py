@@ -99,7 +99,7 @@ class GaitConfig:
         0.0, ge=-0.07, le=0.07, doc="reference ZMP ahead of the sole centre [m]"
     )
     zmp_offset_y: float = param(
-        0.0,
+        0.01,
         ge=-0.04,
         le=0.04,
         doc="reference ZMP inward of the sole centre (toward the other foot) [m]",
