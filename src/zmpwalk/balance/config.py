@@ -103,8 +103,9 @@ class BalanceConfig:
     )  # fmt: skip
     step_reach: tuple[float, float] = param(
         (0.5, 0.75), ge=0.0, le=1.0,
-        doc="touchdown rule: the share (x, y) of the sole's CoP travel the support ankle is "
-        "trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls at its edge)",
+        doc="touchdown rule: the share (x, y) of the sole's CoP travel from the plan's ZMP the "
+        "support ankle is trusted to hold (the CoP lags the demand by ~40 ms and the foot rolls "
+        "at its edge; y 0.75 of the travel from a reference gait.zmp_offset_y inward)",
     )  # fmt: skip
     step_inward: bool = param(
         False,

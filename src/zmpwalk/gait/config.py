@@ -102,7 +102,9 @@ class GaitConfig:
         0.01,
         ge=-0.04,
         le=0.04,
-        doc="reference ZMP inward of the sole centre (toward the other foot) [m]",
+        doc="reference ZMP inward of the sole centre (toward the other foot) [m]: the CoM then "
+        "sways less towards the support foot's outer edge (pushes towards the support foot; "
+        "docs/walking.md, \"An inward ZMP reference\")",
     )
     # --- swing foot (section V) ---------------------------------------------------------------
     swing_height: float = param(
