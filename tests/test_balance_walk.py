@@ -136,22 +136,23 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     assert m["fell"]
 
 
-@pytest.mark.parametrize("controller, without", [
-    ("preview", {"timing_inward": "early"}),
-    ("lmpc-constrained", {"hold_planner": "own"}),
+@pytest.mark.parametrize("controller, without, phase, newtons", [
+    ("preview", {"timing_inward": "early"}, "middle", 25.0),
+    ("lmpc-constrained", {"hold_planner": "own"}, "start", 22.0),
 ])  # fmt: skip
 def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
-    tmp_path, controller, without
+    tmp_path, controller, without, phase, newtons
 ):
-    """2.2 N s to the right at the start of the fifth step's single support on the right
-    foot (as benchmarks/pushes.py): the swing foot may not cross, the default
+    """A push to the right in the fifth step's single support on the right foot (as
+    benchmarks/pushes.py; preview: 2.5 N s in its middle, the constrained LMPC: 2.2 N s at its
+    start, where each controller's two timings differ): the swing foot may not cross, the default
     (``timing_inward = "auto"``: hold) keeps the single support while the right ankle holds the
     capture point and survives; landing the swing foot early for a two-step recovery
     (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md, "Step
     timing"). Under the constrained LMPC the held ticks are planned by preview control
     (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls. (Until
-    the seventh round this was the middle of the single support; with the inward ZMP reference
-    both survive there and the start is where the hold decides.)"""
+    the seventh round both were 2.2 N s in the middle of the single support; with the inward ZMP
+    reference and ``push_hold_s`` both timings survive there.)"""
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True)
@@ -159,8 +160,9 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     plan = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan
     step = plan.steps[4]
     assert step.support.side == "right"
-    start = step.ss_begin * ts + 0.02
-    push = Push(start=start, duration=0.1, force=(0.0, -22.0, 0.0))
+    middle = 0.5 * (step.ss_begin + step.ss_end) * ts - 0.05
+    start = step.ss_begin * ts + 0.02 if phase == "start" else middle
+    push = Push(start=start, duration=0.1, force=(0.0, -newtons, 0.0))
     m = run_walk(cfg, tmp_path / "hold", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
     other = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True, balance=without)

@@ -113,10 +113,11 @@ class BalanceConfig:
         "support foot (off: only the outward and sagittal parts are stepped)",
     )
     push_hold_s: float = param(
-        0.0, ge=0.0, le=5.0,
+        0.3, ge=0.0, le=5.0,
         doc="after the step rule stepped, the predictive controller gets no sensed ZMP error for "
         "this long [s] (preview's inverse system would shift the ZMP against the ankle that "
-        "resists the push; 0 = off)",
+        "resists the push; 0 = off; 0.3: preview's mid-swing sagittal pushes, docs/walking.md "
+        "\"An inward ZMP reference\")",
     )
     landing_replan: str = param(
         "off", choices=("off", "offset", "estimate"),
