@@ -111,10 +111,21 @@ def test_stand_up_ramps_stiffness_and_actuator_frames_stay_in_limits(sock):
     fake = _served(sock, stiffness=0.0)
     goal = np.zeros(26)  # straight legs, arms forward: every joint must move
     goal[nao.JOINT_NAMES.index("LKneePitch")] = 3.0  # beyond the knee's limit: must be clipped
+    knee = NOTES_JOINTS.index("LKneePitch")
     try:
         with LolaRobot(sock, FAST) as robot:
             robot.stand_up(goal)
-            n_stand = len(fake.replies)
+            # the fake server records each frame in its own thread, so the frame that completes
+            # the ramp may still be on its way when stand_up returns: wait for it (at most 2 s)
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline and not any(
+                m["Stiffness"][knee] >= 1.0 - 1e-6 for m in list(fake.replies)
+            ):
+                time.sleep(0.005)
+            got = list(fake.replies)
+            full = [i for i, m in enumerate(got) if m["Stiffness"][knee] >= 1.0 - 1e-6]
+            assert full, "the stiffness ramp never reached 1"
+            n_stand = full[0] + 1
     finally:
         fake.close()
     assert fake.error is None
@@ -132,7 +143,7 @@ def test_stand_up_ramps_stiffness_and_actuator_frames_stay_in_limits(sock):
         if max(msg["Stiffness"]) > 0:  # the rate limit (limp frames may jump to the measurement)
             assert np.all(np.abs(pos - previous) <= speed * 0.012 + 1e-5)
         previous = pos
-        stiffness.append(msg["Stiffness"][NOTES_JOINTS.index("LKneePitch")])
+        stiffness.append(msg["Stiffness"][knee])
         assert len(msg["Chest"]) == 3
     ramp = np.array(stiffness[:n_stand])
     assert ramp[0] < 0.1 and ramp[n_stand - 1] == pytest.approx(1.0)
@@ -255,7 +266,9 @@ def test_dropped_connection_is_a_clear_error_and_keeps_log_and_metrics(sock, tmp
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert "LolaConnectionError" in m["error"]
     rows = (tmp_path / "run" / "log.csv").read_text().splitlines()
-    assert len(rows) > 100  # header + the ticks before the drop
+    # header + the ticks before the drop (the server closes after 200 frames; how many of them
+    # the stand-up takes varies with the threads' timing: 99 walking ticks seen under load)
+    assert len(rows) > 50
 
 
 def test_parse_robot_and_no_server():
