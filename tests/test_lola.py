@@ -256,7 +256,9 @@ def test_cli_low_battery_is_a_clear_error(sock, tmp_path, capsys):
 
 
 def test_dropped_connection_is_a_clear_error_and_keeps_log_and_metrics(sock, tmp_path):
-    fake = _served(sock, close_after=200)
+    # the server closes after 260 frames; how many of them the stand-up takes varies with the
+    # threads' timing (with 200, 99 walking ticks were seen once under load)
+    fake = _served(sock, close_after=260)
     cfg = dataclasses.replace(Config(), lola=FAST)
     try:
         with pytest.raises(LolaConnectionError, match="closed the connection"):
@@ -266,9 +268,7 @@ def test_dropped_connection_is_a_clear_error_and_keeps_log_and_metrics(sock, tmp
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert "LolaConnectionError" in m["error"]
     rows = (tmp_path / "run" / "log.csv").read_text().splitlines()
-    # header + the ticks before the drop (the server closes after 200 frames; how many of them
-    # the stand-up takes varies with the threads' timing: 99 walking ticks seen under load)
-    assert len(rows) > 50
+    assert len(rows) > 100  # header + the ticks before the drop
 
 
 def test_parse_robot_and_no_server():

@@ -288,7 +288,7 @@ class WalkEngine:
         """The CoM jerk (2,): the controller's; while a swing is held for a push towards the
         support foot (``balance.timing_inward``), the hold planner's (``balance.hold_planner``:
         preview control on the held window) when there is one."""
-        u = self.controller.step(x_ctrl, window, zmp_error)
+        u = self.controller.step(x_ctrl, window, zmp_error)  # also while held: keeps its state
         if (self.hold_planner is not None and self.clock.hold > 0
                 and self.clock.held_inward == fs.step_index):  # fmt: skip
             held = self.plan.window(self.k, self.hold_planner.length)
