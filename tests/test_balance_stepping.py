@@ -94,3 +94,74 @@ def test_encoder_capture_point_reads_no_push_in_a_jump_of_its_base():
         out.append(e[0] - c[0])  # the velocity part, v / omega
     assert out[0] == pytest.approx(0.3 / omega)
     assert out[1] == pytest.approx((0.3 + 0.04 / (2 * ts)) / omega)
+
+
+def _layer_in_single_support(relax_s: float):
+    """A layer in the left foot's single support, the plan's ZMP on the sole centre."""
+    from zmpwalk.balance.layer import BalanceLayer
+
+    cfg = dataclasses.replace(Config().balance, step_relax_s=relax_s)
+    layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
+    layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
+    return layer
+
+
+def _need(layer, e, time_left):
+    """The touchdown rule's landing for deviation ``e``, computed from S1-S2 directly."""
+    reach = np.asarray(layer.cfg.step_reach) * stepping.ankle_reach(
+        np.array([0.2, 0.05]), _sole(0.2, 0.05), layer.half, e
+    )
+    grown = stepping.touchdown_deviation(e, reach, layer.omega, time_left)
+    need = stepping.capture_step(grown, np.full(2, layer.cfg.step_margin))
+    return np.clip(need, -layer.cfg.step_max, layer.cfg.step_max), reach
+
+
+@pytest.mark.parametrize("relax_s", [0.0, 0.05])
+def test_landing_correction_relaxes_to_what_touchdown_still_needs(relax_s):
+    """A forward deviation that asks for a full step_max step, then falls back inside what the
+    ankle holds: by default the largest correction is held until the foot lands; with
+    step_relax_s the landing follows the smaller need, a first-order lag of step_relax_s
+    (closed form: need + (held - need) (1 - ts / tau)^k), never beyond the largest step."""
+    layer = _layer_in_single_support(relax_s)
+    ts, big, small = layer.ts, np.array([0.09, 0.0]), np.array([0.04, 0.0])
+    need_big, reach = _need(layer, big, 0.25)
+    assert abs(big[0]) > reach[0] + layer.cfg.step_excess[0]  # the rule steps
+    assert need_big[0] == pytest.approx(layer.cfg.step_max)
+    layer.encoder_xi.deviation = big
+    first = layer.step_offset(5, 0.1, 0.25)
+    assert first == pytest.approx(need_big)
+    need_small, _ = _need(layer, small, 0.2)
+    assert 0.0 < need_small[0] < need_big[0]
+    layer.encoder_xi.deviation = small
+    got = [layer.step_offset(5, 0.1 + 0.05 * k, 0.2)[0] for k in range(1, 11)]
+    if relax_s == 0.0:
+        assert got == pytest.approx([need_big[0]] * 10)
+    else:
+        a = 1.0 - ts / relax_s
+        want = [need_small[0] + (need_big[0] - need_small[0]) * a**k for k in range(1, 11)]
+        assert got == pytest.approx(want)
+    # a need against the correction's sign relaxes it towards zero, never across
+    layer.encoder_xi.deviation = -small
+    back = [layer.step_offset(5, 0.6, 0.2)[0] for _ in range(30)]
+    assert min(back) >= 0.0
+    assert back[-1] == pytest.approx(need_big[0] if relax_s == 0.0 else got[-1] * a**30)
+
+
+def test_relaxed_landing_follows_a_larger_push_at_once():
+    """After the landing relaxed, a deviation beyond what the swing stepped for moves the
+    landing at once (no low-pass lag on a new push)."""
+    layer = _layer_in_single_support(0.05)
+    moderate, small, big = np.array([0.06, 0.0]), np.array([0.03, 0.0]), np.array([0.1, 0.0])
+    need_moderate, reach = _need(layer, moderate, 0.05)
+    assert abs(moderate[0]) > reach[0] + layer.cfg.step_excess[0]
+    assert 0.0 < need_moderate[0] < layer.cfg.step_max
+    layer.encoder_xi.deviation = moderate
+    assert layer.step_offset(3, 0.1, 0.05) == pytest.approx(need_moderate)
+    layer.encoder_xi.deviation = small
+    for _ in range(5):
+        relaxed = layer.step_offset(3, 0.2, 0.05)[0]
+    assert relaxed < need_moderate[0]
+    layer.encoder_xi.deviation = big
+    need_big, _ = _need(layer, big, 0.2)
+    assert need_big[0] > need_moderate[0]
+    assert layer.step_offset(3, 0.3, 0.2)[0] == pytest.approx(need_big[0])

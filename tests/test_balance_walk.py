@@ -119,6 +119,29 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     assert m["fell"]
 
 
+def test_forward_push_mid_swing_survived_by_a_landing_that_relaxes(tmp_path):
+    """2.5 N s forward in the middle of step 5's single support (preview control, as
+    benchmarks/pushes.py, seed 0): the touchdown rule asks for a full step_max step at the next
+    lift-off, while the plan is still catching up with the pushed robot; the deviation then
+    falls back inside what the ankle holds. Holding that largest correction (``step_relax_s``
+    0) sends the foot 17 cm from where it lifted off: it strikes the ground short and the walk
+    falls; the default lets the landing follow the need and survives (docs/walking.md, "A
+    landing that relaxes")."""
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
+    eng, ts = cfg.engine, cfg.model.ts
+    step = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan.steps[4]
+    push = Push(start=0.5 * (step.ss_begin + step.ss_end) * ts - 0.05, duration=0.1,
+                force=(25.0, 0.0, 0.0))  # fmt: skip
+    m = run_walk(cfg, tmp_path / "relaxed", pushes=[push], progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 10
+    held = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
+                balance={"step_relax_s": 0.0})  # fmt: skip
+    m = run_walk(held, tmp_path / "held", pushes=[push], progress=False, plots=False)
+    assert m["fell"]
+
+
 def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     """2.2 N s to the right (issue 12's target) in the double support after step 5, before the
     right foot swings (preview control, as benchmarks/pushes.py): the default walk re-times

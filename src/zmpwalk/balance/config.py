@@ -112,6 +112,13 @@ class BalanceConfig:
         doc="touchdown rule: the landing correction may move the swing foot towards the "
         "support foot (off: only the outward and sagittal parts are stepped)",
     )
+    step_relax_s: float = param(
+        0.05, ge=0.0, le=1.0,
+        doc="touchdown rule: the landing correction follows what the deviation at touchdown "
+        "still needs, low-passed with this time constant [s], never beyond the largest "
+        "correction of the swing; a larger one moves it at once (0: the largest correction is "
+        "held until the foot lands; docs/walking.md, \"A landing that relaxes\")",
+    )  # fmt: skip
     push_hold_s: float = param(
         0.3, ge=0.0, le=5.0,
         doc="after the step rule stepped, the predictive controller gets no sensed ZMP error for "

@@ -92,6 +92,7 @@ class BalanceLayer:
         self.saturated = False
         self.saturated_axes = np.zeros(2, dtype=bool)
         self._held = (None, np.zeros(2))  # (step index, largest landing correction so far)
+        self._need_filtered = (None, np.zeros(2))  # (step index, low-passed need: step_relax_s)
 
     def zmp_command(self, x_cmd: np.ndarray, deviation: np.ndarray) -> np.ndarray:
         """The ZMP to realise (2,): plan (eq. 3) plus capture-point PI feedback (B1-B3)."""
@@ -268,13 +269,34 @@ class BalanceLayer:
                 self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)
             )
             axes = self.saturated_axes  # step only where the ankle gave up
+        need = np.clip(grown, -self.cfg.step_max, self.cfg.step_max)
+        raised = np.zeros(2, dtype=bool)
         if axes.any():
             self._recovering = int(round(self.cfg.push_hold_s / self.ts))
-            grown = np.clip(np.where(axes, grown, 0.0), -self.cfg.step_max, self.cfg.step_max)
-            held = np.where(np.abs(grown) > np.abs(held), grown, held)  # never step back
+            grown = np.where(axes, need, 0.0)
+            raised = np.abs(grown) > np.abs(held)
+            held = np.where(raised, grown, held)  # never step back
         self._held = (step, held)
-        self._landing = (step, held)
-        return held
+        landing = held
+        if self.cfg.step_relax_s > 0.0 and self.cfg.step_rule == "touchdown" and held.any():
+            landing = self._relaxed(step, held, need, raised)
+        self._landing = (step, landing)
+        return landing
+
+    def _relaxed(self, step: int, held, need, raised) -> np.ndarray:
+        """The landing correction ``held`` (2,) (the largest so far) shrunk to what the deviation
+        at touchdown still needs (``need`` (2,), S1-S2 without the trigger), low-passed over
+        ``step_relax_s`` (the need flickers by the exp(omega t) amplification of the deviation's
+        tick-to-tick noise): never beyond ``held``, nothing against its sign; on the axes
+        ``raised`` (2,) this tick (a deviation beyond what the swing stepped for) at once."""
+        need = np.where(np.sign(need) == np.sign(held), need, 0.0)
+        last_step, filtered = self._need_filtered
+        if last_step != step:
+            filtered = held.copy()
+        filtered = np.where(raised, held, filtered)
+        filtered = filtered + (need - filtered) * min(self.ts / self.cfg.step_relax_s, 1.0)
+        self._need_filtered = (step, filtered)
+        return np.where(np.abs(filtered) < np.abs(held), filtered, held)
 
     def landing_ramp(self, both_on_ground: bool, deviation: np.ndarray) -> np.ndarray | None:
         """This tick's share (2, 3) of the landing jump (:meth:`landing_jump`), spread over
