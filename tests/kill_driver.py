@@ -3,7 +3,7 @@ trial forks a child that runs ``zmpwalk walk`` (``zmpwalk.cli.main``, exactly th
 path) into a folder holding an earlier run, kills it with the given signal at a random moment
 after it claimed the folder, and reports the exit statuses as JSON on stdout.
 
-Usage: ``python kill_driver.py SIGNUM TRIALS ROOT SEED MAX_DELAY_S``.
+Usage: ``python kill_driver.py SIGNUM TRIALS ROOT SEED MAX_ROWS``.
 """
 
 import json
@@ -41,7 +41,17 @@ def child(folder: Path, err: Path) -> None:
         os._exit(code)
 
 
-def trial(folder: Path, err: Path, signum: int, delay: float) -> int:
+def _logged_rows(folder: Path) -> int:
+    try:
+        with open(folder / "log.csv", "rb") as f:
+            return max(f.read().count(b"\n") - 1, 0)
+    except FileNotFoundError:
+        return 0
+
+
+def trial(folder: Path, err: Path, signum: int, rows: int) -> int:
+    """Run one walk and kill it once its log holds ``rows`` rows (the log is flushed every 50:
+    the kill lands within half a second of simulated time after that, on any machine)."""
     stale_run(folder)
     pid = os.fork()
     if pid == 0:
@@ -52,7 +62,11 @@ def trial(folder: Path, err: Path, signum: int, delay: float) -> int:
         if done:
             return os.waitstatus_to_exitcode(status)
         time.sleep(0.005)
-    time.sleep(delay)
+    while rows > 0 and _logged_rows(folder) < rows and time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return os.waitstatus_to_exitcode(status)
+        time.sleep(0.002)
     try:
         os.kill(pid, signum)
     except ProcessLookupError:
@@ -64,7 +78,7 @@ def trial(folder: Path, err: Path, signum: int, delay: float) -> int:
 def run() -> None:
     signum, trials, root = int(sys.argv[1]), int(sys.argv[2]), Path(sys.argv[3])
     rng = random.Random(int(sys.argv[4]))
-    max_delay = float(sys.argv[5])
+    max_rows = int(sys.argv[5])
     import zmpwalk.cli  # noqa: F401 - everything a walk imports, once, before the forks
     import zmpwalk.engine.checks  # noqa: F401
     import zmpwalk.engine.run  # noqa: F401
@@ -73,9 +87,9 @@ def run() -> None:
     results = []
     for i in range(trials):
         folder, err = root / f"run{i:02d}", root / f"run{i:02d}.err"
-        delay = rng.uniform(0.0, max_delay)
-        code = trial(folder, err, signum, delay)
-        results.append({"folder": str(folder), "code": code, "delay": delay,
+        rows = rng.randrange(0, max_rows + 1)
+        code = trial(folder, err, signum, rows)
+        results.append({"folder": str(folder), "code": code, "rows": rows,
                         "stderr": err.read_text() if err.exists() else ""})  # fmt: skip
     print(json.dumps(results))
 

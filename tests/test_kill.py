@@ -3,7 +3,8 @@
 20 trials each of SIGINT, SIGTERM and SIGKILL (``tests/kill_driver.py`` forks each walk from a
 process that imported zmpwalk once, so a trial costs the walk, not the interpreter's start; the
 three signals run side by side). Each walk takes over the folder of an earlier run
-(``--overwrite``) and is killed at a random moment within its first seconds after that. After
+(``--overwrite``) and is killed once its log holds a random number of rows (0-1100 of the
+1254 ticks: mid-walk on a slow or a fast machine). After
 SIGINT/SIGTERM ``metrics.json`` is complete and says ``interrupted`` with the true number of
 steps (those landed before the last logged tick) and the exit status is 130/143; after SIGKILL
 ``log.csv`` parses to its last complete row and the earlier run's ``metrics.json`` is gone.
@@ -23,7 +24,7 @@ from zmpwalk.engine.runlog import read_log
 from zmpwalk.gait.plan import FootstepPlanner
 
 TRIALS = 20
-MAX_DELAY_S = 2.0
+MAX_ROWS = 1100  # of the walk's 1254 ticks: the kill lands mid-walk however fast the machine
 DRIVER = Path(__file__).with_name("kill_driver.py")
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "MPLBACKEND": "Agg"}
 
@@ -73,7 +74,7 @@ def test_killed_walks_leave_consistent_folders(tmp_path):
         root = tmp_path / signal.Signals(sig).name
         root.mkdir()
         cmd = [sys.executable, str(DRIVER), str(int(sig)), str(TRIALS), str(root),
-               str(1600 + int(sig)), str(MAX_DELAY_S)]  # fmt: skip
+               str(1600 + int(sig)), str(MAX_ROWS)]  # fmt: skip
         drivers[sig] = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, text=True)
     landings = _landings()
     for sig, proc in drivers.items():

@@ -161,3 +161,21 @@ def test_new_run_dir_does_not_reuse_a_folder(tmp_path):
     first.mkdir()
     second = new_run_dir("walk", tmp_path)
     assert second != first and not second.exists()
+
+
+def test_the_simulator_designs_the_estimator_for_ideal_sensors_only():
+    """SimBackend.design: ideal FSRs have no delay, the estimator is designed for none; the
+    realistic profile and a real robot keep the configured design."""
+    from zmpwalk.config import Config
+    from zmpwalk.engine.backends import LolaBackend, SimBackend
+
+    data = config_to_mapping(Config())
+    data["sensors"]["profile"] = "ideal"
+    ideal = config_from_mapping(data)
+    assert SimBackend().design(ideal).estimation.fsr_delay_samples == 0
+    assert SimBackend().design(ideal).sensors == ideal.sensors
+    assert LolaBackend("").design(ideal) == ideal
+    data["sensors"]["profile"] = "realistic"
+    data["sensors"]["fsr_delay_samples"] = 0
+    realistic = config_from_mapping(data)
+    assert SimBackend().design(realistic) == realistic

@@ -132,3 +132,22 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
         rmse[name] = m["zmp_rmse_m"]
     assert rmse["off"]["y"] > 1.1 * rmse["full"]["y"]
     assert rmse["off"]["x"] > rmse["full"]["x"]
+
+
+def test_ideal_sensors_walk_on_an_estimator_designed_for_no_fsr_delay(tmp_path):
+    """The default walk (0.21 m/s, 30 steps) on ideal sensors: the simulator designs the
+    estimator for their FSR delay (none) and the walk completes. Designed for the realistic
+    profile's 5 samples against FSRs without delay (the realistic profile with
+    ``sensors.fsr_delay_samples = 0``, which keeps the configured design), the same walk falls:
+    the repetitive correction's harmonics above ~5 Hz are learned 50 ms off and grow
+    (docs/walking.md, "The FSR delay the estimator assumes")."""
+    data = config_to_mapping(Config())
+    data["engine"]["steps"] = 30
+    data["sensors"]["profile"] = "ideal"
+    m = run_walk(config_from_mapping(data), tmp_path / "ideal", progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 30
+    assert m["config"]["estimation"]["fsr_delay_samples"] == 0
+    data["sensors"].update(profile="realistic", fsr_delay_samples=0)
+    m = run_walk(config_from_mapping(data), tmp_path / "off", progress=False, plots=False)
+    assert m["config"]["estimation"]["fsr_delay_samples"] == 5
+    assert m["fell"]

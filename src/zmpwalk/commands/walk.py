@@ -250,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     backend = parse_robot(args.robot)
     if args.video and backend.name != "sim":
         raise ValueError("--video needs the simulator (--robot sim)")
-    check_design(retime(cfg, backend.period(cfg)))  # no design possible: exit 2 naming the key
+    check_design(backend.design(retime(cfg, backend.period(cfg))))  # no design: exit 2, the key
 
     out = Path(args.out) if args.out is not None else new_run_dir("walk")
     if not str(args.out if args.out is not None else out).strip():

@@ -9,6 +9,7 @@ Imports are lazy: the LoLA backend runs without ``mujoco``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +29,19 @@ class SimBackend:
 
     def period(self, cfg: Config) -> float:
         return cfg.robot.control_dt
+
+    def design(self, cfg: Config) -> Config:
+        """``cfg`` with the estimator designed for the simulated sensors' FSR delay where the
+        sensors are ``ideal`` (no delay): ``estimation.fsr_delay_samples`` 0. Designed for the
+        realistic profile's 5 samples, the delay filter and the repetitive correction are 50 ms
+        off the ideal FSRs, and the correction's harmonics above ~5 Hz then grow (the 0.21 m/s
+        walk fell after 17 steps; docs/walking.md, "The FSR delay the estimator assumes"). The
+        realistic profile keeps the configured design (a mismatch there is the user's study)."""
+        if cfg.sensors.profile != "ideal" or cfg.estimation.fsr_delay_samples == 0:
+            return cfg
+        return dataclasses.replace(
+            cfg, estimation=dataclasses.replace(cfg.estimation, fsr_delay_samples=0)
+        )
 
     def prepare(self) -> None:
         """Import the backend (``mujoco``), so that opening it imports nothing."""
@@ -58,6 +72,10 @@ class LolaBackend:
         from zmpwalk.lola.robot import PERIOD
 
         return PERIOD
+
+    def design(self, cfg: Config) -> Config:
+        """``cfg`` as configured: a real robot's FSR delay is what the estimator is told."""
+        return cfg
 
     def prepare(self) -> None:
         """Import the backend (``msgpack``), so that opening it imports nothing."""

@@ -218,7 +218,7 @@ def run_walk(
     from zmpwalk.engine.period import retime
 
     backend = SimBackend() if backend is None else backend
-    cfg = retime(cfg, backend.period(cfg))
+    cfg = backend.design(retime(cfg, backend.period(cfg)))
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:
         warn(stream, message)
