@@ -60,7 +60,10 @@ def test_metrics_have_every_key_with_its_type(short_run):
     for key in ("controller_step_us", "engine_tick_us"):
         assert metrics[key]["median"] > 0 and metrics[key]["p99"] >= metrics[key]["median"]
     assert metrics["commanded"] == {"vx": cfg.engine.speed, "vy": 0.0, "wz": 0.0}
-    assert metrics["config"] == config_to_mapping(cfg)
+    from zmpwalk.engine.backends import SimBackend
+
+    # the configuration that ran: the simulator designs the estimator for its ideal sensors
+    assert metrics["config"] == config_to_mapping(SimBackend().design(cfg))
     assert metrics["qp"] is None  # preview control has no QP
     assert (metrics["fall_time_s"] is None) == (not metrics["fell"])
     assert 0 <= metrics["steps_completed"] <= 2
