@@ -2,6 +2,7 @@
 computations, the experiment's safety, and the command end to end on the simulated NAO."""
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -235,6 +236,9 @@ def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
         assert default.axis(axis)[0] == pytest.approx(plant.axis(axis)[0], rel=0.05), axis
     for name in ("identify.png", "identify.csv"):
         assert (identified / name).stat().st_size > 10_000
+    # the FSR delay of the default simulated sensors (5 samples), read off the lateral axis
+    assert load_config(identified / "plant.toml").estimation.fsr_delay_samples == 5
+    assert doc["axes"]["y"]["fsr_delay"]["ticks"] == 5
 
 
 @pytest.mark.slow
@@ -321,6 +325,57 @@ def test_an_injected_command_delay_shows_in_the_identified_lag():
     fitted = lags[2][1] - lags[0][1]
     assert measured == pytest.approx(0.020, rel=0.10)
     assert fitted == pytest.approx(measured, rel=0.10)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("profile, delay", [("realistic", 2), ("realistic", 5),
+                                            ("realistic", 8), ("ideal", 0)])  # fmt: skip
+def test_identify_reads_the_fsr_delay_the_simulated_sensors_have(profile, delay):
+    """The FSR delay read off the lateral axis's recording (identify/fsr_delay.py, D1-D2) is
+    the one the simulated FSRs were given (``sensors.fsr_delay_samples``; none for the ideal
+    profile), with a clear minimum of the residual."""
+    from zmpwalk.identify.experiment import run_experiments
+    from zmpwalk.identify.fit import analyze
+    from zmpwalk.nao.posture import crouch_posture
+    from zmpwalk.sim.mujoco.robot import MujocoNao
+
+    cfg = config_from_mapping({
+        "sensors": {"profile": profile, "fsr_delay_samples": delay},
+        "identify": {"axes": "y"},
+    })  # fmt: skip
+    base = crouch_posture(cfg.model.com_height)
+    robot = MujocoNao(cfg.robot, cfg.sensors, posture=base)
+    rec = run_experiments(robot, cfg, base)[0]
+    got = analyze(rec, cfg.identify.max_delay_s, cfg.model.com_height / cfg.model.gravity)
+    assert got.fsr_delay.ticks == (delay if profile == "realistic" else 0)
+    assert got.fsr_delay.contrast > 1.1
+
+
+def test_fsr_delay_of_a_synthetic_recording_is_the_shift_put_in():
+    """(D1-D2) on a made-up recording: a CoM motion, the cart-table ZMP of it shifted by 7
+    ticks plus an offset and noise as the FSR reading: the reading is 7; bad arguments are
+    clear errors."""
+    from zmpwalk.identify.fsr_delay import fsr_delay
+
+    dt, hg, n = 0.01, 0.26 / 9.81, 3000
+    t = np.arange(n) * dt
+    rng = np.random.default_rng(4)
+    c = 0.005 * np.sin(2 * np.pi * 0.7 * t) + 0.002 * np.sin(2 * np.pi * (0.3 + 0.1 * t) * t)
+    acc = np.gradient(np.gradient(c, dt), dt)
+    p = c - hg * acc
+    z = np.concatenate([np.full(7, p[0]), p[:-7]]) + 0.003 + rng.normal(0, 0.0005, n)
+    rec = Recording(axis="y", dt=dt, t=t, u=c, y=c + rng.normal(0, 1e-5, n), y_cross=0 * t,
+                    tilt=0 * t, segments=(), zmp=z)  # fmt: skip
+    got = fsr_delay(rec, hg, 20)
+    assert got.ticks == 7 and got.seconds == pytest.approx(0.07)
+    assert got.contrast > 1.1
+    with pytest.raises(ValueError, match="h_over_g"):
+        fsr_delay(rec, -1.0, 20)
+    with pytest.raises(ValueError, match="max_ticks"):
+        fsr_delay(rec, hg, 0)
+    with pytest.raises(ValueError, match="cutoff_hz"):
+        fsr_delay(rec, hg, 20, cutoff_hz=80.0)
+    assert fsr_delay(dataclasses.replace(rec, zmp=None), hg, 20) is None
 
 
 def test_identify_rejects_bad_options_before_moving_the_robot(tmp_path, capsys):

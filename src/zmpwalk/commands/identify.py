@@ -92,12 +92,23 @@ def _format(doc: dict) -> str:
             f"{e.get('lead_s', 0.0) * 1e3:.1f} ms, lag {e['lag_s'] * 1e3:.1f} ms "
             f"(fit {e['fit_percent']:.1f} %)"
         )
+        d = a.get("fsr_delay")
+        if d:
+            lines.append(
+                f"     FSR delay: {d['ticks']} ticks ({d['seconds'] * 1e3:.0f} ms; residual "
+                f"{d['residual_rms_m'] * 1e3:.2f} mm, next lag {d['contrast']:.2f}x)"
+            )
         f = a.get("frequency_domain_fit")
         if f:
             lines.append(
                 f"     frequency fit: mode {f['mode_hz']:.3f} Hz, damping {f['damping']:.3f}, "
                 f"gain {f['dc_gain']:.3f}, delay {f['delay_s'] * 1e3:.1f} ms"
             )
+    if doc.get("estimation"):
+        lines.append(
+            f"  estimation.fsr_delay_samples = {doc['estimation']['fsr_delay_samples']} "
+            f"(from the {doc['estimation_axis']} axis; in plant.toml)"
+        )
     cmp_ = doc["axes_comparison"]
     if cmp_.get("compared"):
         differ = ", ".join(cmp_["differing_keys"]) or "none"
@@ -126,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         robot.close()
     wall = time.perf_counter() - t0
-    results = [analyze(r, cfg.identify.max_delay_s) for r in recordings]
+    h_over_g = cfg.model.com_height / cfg.model.gravity
+    results = [analyze(r, cfg.identify.max_delay_s, h_over_g) for r in recordings]
     context = {
         "robot": args.robot,
         "simulated_s": float(robot.time),

@@ -90,8 +90,10 @@ class Recording:
     ``u``: commanded CoM offset along the axis [m]; ``y``: the measured (encoder + IMU) CoM
     offset along it [m] (both relative to the stance); ``y_cross``: the measured offset along
     the other axis; ``truth``: the true CoM offset when the backend provides it (simulation),
-    else None; ``tilt``: torso tilt from the IMU [rad]. ``y[k]`` is read at tick ``k`` before
-    ``u[k]`` is commanded."""
+    else None; ``tilt``: torso tilt from the IMU [rad]; ``zmp``: the FSRs' ZMP offset along the
+    axis [m] (relative to the stance's CoM, placed like ``y``; as the FSRs report it, late by
+    their delay). ``y[k]`` and ``zmp[k]`` are read at tick ``k`` before ``u[k]`` is
+    commanded."""
 
     axis: str
     dt: float
@@ -103,6 +105,7 @@ class Recording:
     segments: tuple[Segment, ...]
     truth: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
+    zmp: np.ndarray | None = None
 
 
 def stance(cfg: Config, base_posture: np.ndarray, iterations: int = 20) -> Stance:
@@ -172,6 +175,12 @@ class _Probe:
         off = level_to_world_offset(frame, self.planned, ("left", "right"))
         return encoder_com_level(frame, self.body.com(frame.q))[:2] + off - self.st.com[:2]
 
+    def zmp(self, frame: SensorFrame) -> np.ndarray:
+        """(2,) the FSRs' ZMP offset from the stance's nominal CoM (world x, y) [m], placed
+        like :meth:`com`."""
+        off = level_to_world_offset(frame, self.planned, ("left", "right"))
+        return np.asarray(frame.zmp, dtype=float)[:2] + off - self.st.com[:2]
+
     def check(self, frame: SensorFrame, com: np.ndarray, target: np.ndarray) -> str | None:
         """Why the run must stop now, or None."""
         if self.robot.fallen:
@@ -219,13 +228,13 @@ def _run_axis(
 ) -> Recording:  # fmt: skip
     st, i = probe.st, AXES[axis]
     n = len(schedule.u)
-    t, y, tilt = np.zeros(n), np.zeros((n, 2)), np.zeros(n)
+    t, y, tilt, zmp = np.zeros(n), np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2))
     true = np.zeros((n, 2)) if truth is not None else None
     direction = np.zeros(2)
     direction[i] = 1.0
     for k in range(n):
         frame = robot.read()
-        t[k], y[k], tilt[k] = frame.t, probe.com(frame), probe.tilt(frame)
+        t[k], y[k], tilt[k], zmp[k] = frame.t, probe.com(frame), probe.tilt(frame), probe.zmp(frame)
         if true is not None:
             true[k] = np.asarray(truth())[:2] - st.com[:2]
         target = direction * (schedule.u[k - 1] if k else 0.0)  # what the robot was sent
@@ -239,7 +248,7 @@ def _run_axis(
     return Recording(
         axis=axis, dt=robot.control_dt, t=t, u=schedule.u.copy(), y=y[:, i].copy(),
         y_cross=y[:, 1 - i].copy(), tilt=tilt, segments=schedule.segments,
-        truth=None if true is None else true[:, i].copy(),
+        truth=None if true is None else true[:, i].copy(), zmp=zmp[:, i].copy(),
     )  # fmt: skip
 
 

@@ -28,6 +28,7 @@ from scipy.integrate import trapezoid
 from scipy.optimize import least_squares
 
 from zmpwalk.identify.experiment import Recording
+from zmpwalk.identify.fsr_delay import FsrDelay, fsr_delay
 from zmpwalk.identify.model import SecondOrderDelay
 
 __all__ = [
@@ -278,11 +279,13 @@ class AxisResult:
     frequency: FrequencyFit | None
     time_with_lead: TimeFit  # the mode with a zero instead: an alternative, not in [plant]
     time_plain: TimeFit  # the mode alone (fast_share 0): what [plant] held before
+    fsr_delay: FsrDelay | None = None  # the FSRs' delay (identify/fsr_delay.py)
 
 
-def analyze(rec: Recording, max_delay_s: float) -> AxisResult:
-    """The three readings of one axis (the frequency fit only if the schedule had a chirp), and
-    the time fits of the two alternative models."""
+def analyze(rec: Recording, max_delay_s: float, h_over_g: float | None = None) -> AxisResult:
+    """The three readings of one axis (the frequency fit only if the schedule had a chirp), the
+    time fits of the two alternative models, and with ``h_over_g`` (the cart-table's h / g) the
+    FSRs' delay where the recording has their ZMP."""
     step = step_reading(rec)
     time_fit = fit_time_domain(rec, step, max_delay_s)
     has_chirp = any(s.kind == "chirp" for s in rec.segments)
@@ -291,4 +294,6 @@ def analyze(rec: Recording, max_delay_s: float) -> AxisResult:
         recording=rec, step=step, time=time_fit, frequency=freq,
         time_with_lead=fit_time_domain(rec, step, max_delay_s, model="lead"),
         time_plain=fit_time_domain(rec, step, max_delay_s, model="plain"),
+        fsr_delay=None if h_over_g is None
+        else fsr_delay(rec, h_over_g, max(1, int(round(max_delay_s / rec.dt)))),
     )  # fmt: skip

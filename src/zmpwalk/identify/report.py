@@ -3,7 +3,9 @@
 
 - ``plant.toml``: the ``[plant]`` table (the time-domain fit of eq. P1, the mode with its fast
   share; forward axis in the scalar keys, the lateral axis in the ``_y`` keys; one axis
-  identified: both), loadable with ``--config``;
+  identified: both) and the ``[estimation]`` table with the FSR delay read off the recording
+  (``fsr_delay_samples``, :mod:`zmpwalk.identify.fsr_delay`: the lateral axis where it was
+  identified), loadable with ``--config``;
 - ``identify.json``: per axis the three readings (time fit, frequency fit, direct step
   reading) and the time fits of the alternative models (the mode alone, the mode with a lead
   zero; not in ``[plant]``), with their
@@ -29,12 +31,20 @@ from zmpwalk.identify.model import SecondOrderDelay
 from zmpwalk.model.config import PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping
 
-__all__ = ["plant_table", "axes_comparison", "summary", "write_outputs", "FILES", "CSV_COLUMNS"]
+__all__ = [
+    "plant_table",
+    "estimation_table",
+    "axes_comparison",
+    "summary",
+    "write_outputs",
+    "FILES",
+    "CSV_COLUMNS",
+]
 
 FILES = {"plant": "plant.toml", "json": "identify.json", "log": "identify.csv",
          "plot": "identify.png"}  # fmt: skip
 CSV_COLUMNS = ("axis", "t", "segment", "u", "y", "y_cross", "truth", "tilt", "model_time",
-               "model_frequency")  # fmt: skip
+               "model_frequency", "zmp")  # fmt: skip
 # what "differ materially" means between the axes' fits (relative, except the delay)
 MATERIAL = {"mode_hz": 0.10, "damping": 0.20, "dc_gain": 0.10}
 MATERIAL_DELAY_S = 0.01
@@ -54,6 +64,18 @@ def plant_table(results: list[AxisResult]) -> dict[str, float]:
     except ConfigError as exc:
         raise ValueError(f"the identified model does not fit the [plant] section: {exc}") from None
     return table
+
+
+def estimation_table(results: list[AxisResult]) -> tuple[dict[str, int], str | None]:
+    """The ``[estimation]`` keys read off the recordings, ``({"fsr_delay_samples": n}, axis)``:
+    the lateral axis's FSR delay where it was identified (the sagittal reading is biased by the
+    cart-table's model error, :mod:`zmpwalk.identify.fsr_delay`), else the forward one's;
+    ``({}, None)`` without FSR data."""
+    by_axis = {r.recording.axis: r.fsr_delay for r in results if r.fsr_delay is not None}
+    for axis in ("y", "x"):
+        if axis in by_axis:
+            return {"fsr_delay_samples": int(by_axis[axis].ticks)}, axis
+    return {}, None
 
 
 def axes_comparison(results: list[AxisResult]) -> dict[str, Any]:
@@ -111,6 +133,13 @@ def _axis_json(r: AxisResult) -> dict[str, Any]:
         out["encoder_minus_truth_rms_m"] = float(
             np.sqrt(np.mean((rec.y - rec.truth - np.mean(rec.y - rec.truth)) ** 2))
         )
+    d = r.fsr_delay
+    if d is not None:
+        out["fsr_delay"] = {
+            "ticks": d.ticks, "seconds": d.seconds,
+            "residual_rms_m": float(d.residual_rms[d.ticks]), "contrast": d.contrast,
+            "residual_rms_by_lag_m": [float(v) for v in d.residual_rms],
+        }  # fmt: skip
     if ff is not None:
         out["frequency_domain_fit"] = {
             **_plant_json(ff.plant), "chirp_fit_percent": ff.fit_percent,
@@ -121,8 +150,11 @@ def _axis_json(r: AxisResult) -> dict[str, Any]:
 
 def summary(results: list[AxisResult], context: dict[str, Any]) -> dict[str, Any]:
     """The ``identify.json`` document."""
+    estimation, axis = estimation_table(results)
     return {
         "plant": plant_table(results),
+        "estimation": estimation,
+        "estimation_axis": axis,
         "lag_note": "lag_s = delay_s + fast_share fast_lag_s + (1 - fast_share) (2 damping / "
         "(2 pi mode_hz) - lead_s), the centroid of the impulse response; the step reading's "
         "lag_s is the area between the normalised step response and 1 (model-free)",
@@ -141,9 +173,13 @@ def _toml_value(v: float) -> str:
     return repr(float(v))
 
 
-def _write_toml(path: Path, table: dict[str, float], header: list[str]) -> None:
+def _write_toml(
+    path: Path, table: dict[str, float], header: list[str], estimation: dict[str, int]
+) -> None:
     lines = [f"# {h}" for h in header] + ["[plant]"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+    if estimation:
+        lines += ["", "[estimation]"] + [f"{k} = {int(v)}" for k, v in estimation.items()]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -156,11 +192,12 @@ def _write_csv(path: Path, results: list[AxisResult]) -> None:
             for s in rec.segments:
                 seg[s.start:s.stop] = s.name
             truth = rec.truth if rec.truth is not None else np.full(len(rec.t), math.nan)
+            zmp = rec.zmp if rec.zmp is not None else np.full(len(rec.t), math.nan)
             freq = (r.frequency.plant.simulate(rec.u, rec.dt) + r.time.offset
                     if r.frequency is not None else np.full(len(rec.t), math.nan))  # fmt: skip
             for k in range(len(rec.t)):
                 vals = (rec.t[k], seg[k], rec.u[k], rec.y[k], rec.y_cross[k], truth[k],
-                        rec.tilt[k], r.time.model[k], freq[k])  # fmt: skip
+                        rec.tilt[k], r.time.model[k], freq[k], zmp[k])  # fmt: skip
                 fh.write(rec.axis + "," + ",".join(
                     v if isinstance(v, str) else f"{v:.7g}" for v in vals) + "\n")  # fmt: skip
 
@@ -174,7 +211,7 @@ def write_outputs(
     out.mkdir(parents=True, exist_ok=True)
     doc = summary(results, context)
     doc["files"] = dict(FILES)
-    _write_toml(out / FILES["plant"], doc["plant"], header)
+    _write_toml(out / FILES["plant"], doc["plant"], header, doc["estimation"])
     (out / FILES["json"]).write_text(json.dumps(_finite(doc), indent=2, allow_nan=False) + "\n")
     _write_csv(out / FILES["log"], results)
     plot_identification(out / FILES["plot"], results)
