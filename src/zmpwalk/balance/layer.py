@@ -254,7 +254,8 @@ class BalanceLayer:
         expected at touchdown less ``step_margin`` (:mod:`~zmpwalk.balance.stepping`, S1-S2);
         ``"grown"``: while the CoP is saturated, the deviation grown to touchdown less
         ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`). Bounded by
-        ``step_max``; the largest correction of swing ``step`` is held until it lands.
+        ``step_max``; the largest correction of swing ``step`` is held until it lands, or with
+        ``step_relax_s`` > 0 (touchdown rule) shrinks to what is still needed (:meth:`_relaxed`).
         """
         if not self.cfg.step_adjustment or swing_phase > self.cfg.step_freeze:
             return None
