@@ -96,10 +96,12 @@ class BalanceConfig:
         "velocity (sees a push within a tick) or the estimator's state (60-100 ms late)",
     )  # fmt: skip
     step_excess: tuple[float, float] = param(
-        (0.025, 0.02), ge=0.0, le=0.3,
+        (0.01, 0.02), ge=0.0, le=0.3,
         doc="touchdown rule: step when the capture-point deviation exceeds what the support "
         "ankle can hold by this much (x, y) [m] (30-step walks on rough ground reach up to "
-        "21 mm in x and 14 mm in y on their own)",
+        "21 mm in x and 14 mm in y on their own; x 0.025 until the eighth round: a push in "
+        "the swing's second half then stepped only after step_freeze, docs/walking.md \"A "
+        "landing that relaxes\")",
     )  # fmt: skip
     step_reach: tuple[float, float] = param(
         (0.5, 0.75), ge=0.0, le=1.0,
