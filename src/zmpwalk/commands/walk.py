@@ -67,7 +67,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--sensors",
         choices=("ideal", "realistic"),
-        help="sensor profile (default: config's, realistic)",
+        help="sensor profile (default: config's, realistic; ideal: no noise, bias or FSR delay, "
+        "and the estimator is designed for no delay)",
     )
     add_push_option(p)
     p.add_argument(
