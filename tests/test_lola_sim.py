@@ -91,6 +91,44 @@ def test_lola_sim_lockstep_walk_10_steps_and_frames_match_the_notes(tmp_path):
     assert (out / "log.csv").exists() and (out / "zmp_y.png").exists()
 
 
+@pytest.mark.slow
+def test_identify_runs_through_lola_and_reads_the_fsr_delay(tmp_path):
+    """``zmpwalk identify --robot lola:SOCK`` against lola-sim (lateral steps only): the plant
+    fit and the FSR delay come through the LoLA frames alone. lola-sim's FSRs are the default
+    5 samples of 10 ms retimed to 12 ms (4 ticks, 48 ms); plant.toml gives it in samples of the
+    configuration's 10 ms (5), which a walk on the 12 ms robot retimes back to 4."""
+    from zmpwalk.config import load_config
+    from zmpwalk.engine.period import retime
+    from zmpwalk.model.config import PlantConfig
+
+    sock, spec = str(tmp_path / "lola.sock"), tmp_path / "id.toml"
+    spec.write_text('[identify]\naxes = "y"\nchirp_amplitude = 0.0\nstep_hold_s = 1.5\n'
+                    "settle_s = 1.0\nramp_s = 0.5\n")  # fmt: skip
+    server = subprocess.Popen(
+        [sys.executable, "-m", "zmpwalk", "lola-sim", "--socket", sock, "--lockstep"],
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        _connect(sock).close()  # the server is up (a lockstep server serves the next client)
+        out = tmp_path / "identify"
+        run = subprocess.run(
+            [sys.executable, "-m", "zmpwalk", "identify", "--robot", f"lola:{sock}",
+             "--config", str(spec), "--out", str(out)],
+            capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert run.returncode == 0, run.stderr
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    doc = json.loads((out / "identify.json").read_text())
+    assert doc["robot"] == f"lola:{sock}" and doc["config"]["model"]["ts"] == 0.012
+    assert doc["axes"]["y"]["fsr_delay"]["ticks"] == 4
+    cfg = load_config(out / "plant.toml")
+    assert cfg.estimation.fsr_delay_samples == 5
+    assert retime(cfg, 0.012).estimation.fsr_delay_samples == 4
+    assert cfg.plant.mode_hz_y == pytest.approx(PlantConfig().mode_hz_y, rel=0.10)
+
+
 def test_controllers_and_lola_backend_run_without_mujoco(tmp_path):
     code = textwrap.dedent(
         f"""

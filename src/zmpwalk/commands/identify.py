@@ -6,8 +6,11 @@ only), fits the ``[plant]`` model and writes to ``--out DIR`` (default
 ``runs/identify-YYYYmmdd-HHMMSS``): ``plant.toml`` (loadable with ``--config``),
 ``identify.json``, ``identify.csv`` and ``identify.png`` (:mod:`zmpwalk.identify.report`).
 
-``--robot sim`` (the only backend today) is the simulated NAO of ``[robot]``/``[sensors]``,
-starting in the crouch; the true CoM is logged beside the measured one.
+``--robot sim`` (default) is the simulated NAO of ``[robot]``/``[sensors]``, starting in the
+crouch; the true CoM is logged beside the measured one. ``--robot lola[:PATH]`` is a NAO v6
+through LoLA (or ``zmpwalk lola-sim``): the backend stands it up (stiffness ramp), the
+configuration is retimed to its 12 ms, and the FSR delay is written in samples of the
+configuration's own ``model.ts`` (what ``--config`` retimes again for the walk).
 
 Exit status: 0 after a fit, 1 if the robot left the safe envelope (the run is aborted and
 nothing is written but the reason), 2 for bad options or configuration.
@@ -25,8 +28,6 @@ from pathlib import Path
 from zmpwalk.commands._options import add_config_option, base_config
 from zmpwalk.config import Config, config_to_mapping
 
-ROBOTS = ("sim",)
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -40,26 +41,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/identify-<date-time>)")
     add_config_option(p)
-    p.add_argument("--robot", choices=ROBOTS, default="sim", help="robot backend (default sim)")
+    p.add_argument("--robot", default="sim", metavar="ROBOT",
+                   help="robot backend: sim (default), lola or lola:PATH")  # fmt: skip
     p.add_argument("--axes", choices=("x", "y", "xy"), help="axes (default: identify.axes, xy)")
     p.set_defaults(func=run)
 
 
-def _sim_robot(cfg: Config):
-    from zmpwalk.nao.posture import crouch_posture
-    from zmpwalk.sim.mujoco.robot import MujocoNao
+def _open_robot(cfg: Config, backend):
+    """The robot standing in the backend's start posture, its base posture and its truth."""
+    base = backend.base_posture(cfg)
+    robot = backend.open(cfg, base)
+    truth = (lambda: robot.truth().com) if robot.has_truth else None
+    return robot, base, truth
 
-    base = crouch_posture(cfg.model.com_height)
-    robot = MujocoNao(cfg.robot, cfg.sensors, posture=base)
-    return robot, base, (lambda: robot.truth().com)
 
-
-def _describe(cfg: Config, robot_name: str) -> list[str]:
+def _describe(cfg: Config, robot_name: str, backend_name: str) -> list[str]:
     r = cfg.robot
+    what = (
+        f"robot: servo_kp {r.servo_kp:g}, servo_kv {r.servo_kv:g}, command_delay_ticks "
+        f"{r.command_delay_ticks}, payload_kg {r.payload_kg:g}; sensors {cfg.sensors.profile}"
+        if backend_name == "sim"
+        else f"robot: a NAO v6 through LoLA, control period {cfg.model.ts * 1e3:g} ms"
+    )
     return [
         f"zmpwalk identify --robot {robot_name}, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC",
-        f"robot: servo_kp {r.servo_kp:g}, servo_kv {r.servo_kv:g}, command_delay_ticks "
-        f"{r.command_delay_ticks}, payload_kg {r.payload_kg:g}; sensors {cfg.sensors.profile}",
+        what,
         "scalar keys: forward axis (x); _y keys: lateral axis (docs/walking.md)",
     ]
 
@@ -120,13 +126,18 @@ def run(args: argparse.Namespace) -> int:
     cfg = base_config(args.config)
     if args.axes:
         cfg = dataclasses.replace(cfg, identify=dataclasses.replace(cfg.identify, axes=args.axes))
+    from zmpwalk.engine.backends import parse_robot
+    from zmpwalk.engine.period import retime
     from zmpwalk.engine.run import new_run_dir
     from zmpwalk.identify.experiment import IdentificationAborted, run_experiments
     from zmpwalk.identify.fit import analyze
     from zmpwalk.identify.report import write_outputs
 
+    backend = parse_robot(args.robot)  # ValueError (exit 2) names the allowed robots
+    design_ts = cfg.model.ts  # the FSR delay goes out in samples of the configuration's period
+    cfg = retime(cfg, backend.period(cfg))
     out = Path(args.out) if args.out else new_run_dir("identify")
-    robot, base, truth = _sim_robot(cfg)
+    robot, base, truth = _open_robot(cfg, backend)
     print(f"zmpwalk identify: {args.robot} robot, axes {cfg.identify.axes}", file=sys.stderr)
     t0 = time.perf_counter()
     try:
@@ -145,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
         "wall_time_s": wall,
         "config": config_to_mapping(cfg),
     }
-    doc = write_outputs(out, results, context, _describe(cfg, args.robot))
+    header = _describe(cfg, args.robot, backend.name)
+    doc = write_outputs(out, results, context, header, design_ts=design_ts)
     print(f"identified ({robot.time:.0f} s of experiments in {wall:.0f} s):\n{_format(doc)}")
     print(f"  files: {out}/: {' '.join(doc['files'].values())}")
     return 0

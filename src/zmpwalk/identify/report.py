@@ -66,15 +66,20 @@ def plant_table(results: list[AxisResult]) -> dict[str, float]:
     return table
 
 
-def estimation_table(results: list[AxisResult]) -> tuple[dict[str, int], str | None]:
+def estimation_table(
+    results: list[AxisResult], design_ts: float | None = None
+) -> tuple[dict[str, int], str | None]:
     """The ``[estimation]`` keys read off the recordings, ``({"fsr_delay_samples": n}, axis)``:
     the lateral axis's FSR delay where it was identified (the sagittal reading is biased by the
-    cart-table's model error, :mod:`zmpwalk.identify.fsr_delay`), else the forward one's;
-    ``({}, None)`` without FSR data."""
+    cart-table's model error, :mod:`zmpwalk.identify.fsr_delay`), else the forward one's, in
+    samples of ``design_ts`` (the configuration's ``model.ts``, which a walk retimes to its
+    robot's period) or of the recording's period; ``({}, None)`` without FSR data."""
     by_axis = {r.recording.axis: r.fsr_delay for r in results if r.fsr_delay is not None}
     for axis in ("y", "x"):
         if axis in by_axis:
-            return {"fsr_delay_samples": int(by_axis[axis].ticks)}, axis
+            d = by_axis[axis]
+            n = d.ticks if design_ts is None else int(round(d.seconds / design_ts))
+            return {"fsr_delay_samples": n}, axis
     return {}, None
 
 
@@ -148,9 +153,11 @@ def _axis_json(r: AxisResult) -> dict[str, Any]:
     return out
 
 
-def summary(results: list[AxisResult], context: dict[str, Any]) -> dict[str, Any]:
-    """The ``identify.json`` document."""
-    estimation, axis = estimation_table(results)
+def summary(
+    results: list[AxisResult], context: dict[str, Any], design_ts: float | None = None
+) -> dict[str, Any]:
+    """The ``identify.json`` document (``design_ts``: :func:`estimation_table`)."""
+    estimation, axis = estimation_table(results, design_ts)
     return {
         "plant": plant_table(results),
         "estimation": estimation,
@@ -203,13 +210,14 @@ def _write_csv(path: Path, results: list[AxisResult]) -> None:
 
 
 def write_outputs(
-    out: Path, results: list[AxisResult], context: dict[str, Any], header: list[str]
+    out: Path, results: list[AxisResult], context: dict[str, Any], header: list[str],
+    design_ts: float | None = None,
 ) -> dict[str, Any]:
     """Write the four files into ``out``; returns the ``identify.json`` document."""
     from zmpwalk.identify.plots import plot_identification
 
     out.mkdir(parents=True, exist_ok=True)
-    doc = summary(results, context)
+    doc = summary(results, context, design_ts)
     doc["files"] = dict(FILES)
     _write_toml(out / FILES["plant"], doc["plant"], header, doc["estimation"])
     (out / FILES["json"]).write_text(json.dumps(_finite(doc), indent=2, allow_nan=False) + "\n")
