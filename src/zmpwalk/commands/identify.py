@@ -126,8 +126,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = base_config(args.config)
     if args.axes:
         cfg = dataclasses.replace(cfg, identify=dataclasses.replace(cfg.identify, axes=args.axes))
-    from zmpwalk.engine.backends import parse_robot
-    from zmpwalk.engine.period import retime
+    from zmpwalk.engine.backends import configured, parse_robot
     from zmpwalk.engine.run import new_run_dir
     from zmpwalk.identify.experiment import IdentificationAborted, run_experiments
     from zmpwalk.identify.fit import analyze
@@ -135,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
 
     backend = parse_robot(args.robot)  # ValueError (exit 2) names the allowed robots
     design_ts = cfg.model.ts  # the FSR delay goes out in samples of the configuration's period
-    cfg = retime(cfg, backend.period(cfg))
+    cfg = configured(cfg, backend)
     out = Path(args.out) if args.out else new_run_dir("identify")
     robot, base, truth = _open_robot(cfg, backend)
     print(f"zmpwalk identify: {args.robot} robot, axes {cfg.identify.axes}", file=sys.stderr)

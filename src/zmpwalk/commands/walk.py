@@ -242,16 +242,15 @@ def steering(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
-    from zmpwalk.engine.backends import parse_robot
+    from zmpwalk.engine.backends import configured, parse_robot
     source, target = steering(args)
     from zmpwalk.engine.checks import check_design
-    from zmpwalk.engine.period import retime
     from zmpwalk.engine.run import new_run_dir, run_walk
 
     backend = parse_robot(args.robot)
     if args.video and backend.name != "sim":
         raise ValueError("--video needs the simulator (--robot sim)")
-    check_design(backend.design(retime(cfg, backend.period(cfg))))  # no design: exit 2, the key
+    check_design(configured(cfg, backend))  # no design possible: exit 2 naming the key
 
     out = Path(args.out) if args.out is not None else new_run_dir("walk")
     if not str(args.out if args.out is not None else out).strip():

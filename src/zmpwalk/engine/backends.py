@@ -17,7 +17,7 @@ import numpy as np
 from zmpwalk.config import Config
 from zmpwalk.nao.interface import Robot
 
-__all__ = ["SimBackend", "LolaBackend", "parse_robot", "ROBOT_CHOICES"]
+__all__ = ["SimBackend", "LolaBackend", "parse_robot", "configured", "ROBOT_CHOICES"]
 
 ROBOT_CHOICES = "sim, lola or lola:PATH"
 
@@ -111,3 +111,12 @@ def parse_robot(spec: str | None) -> SimBackend | LolaBackend:
             raise ValueError("--robot lola:PATH needs a socket path after 'lola:'")
         return LolaBackend(path)
     raise ValueError(f"--robot {spec!r}: unknown robot (allowed: {ROBOT_CHOICES})")
+
+
+def configured(cfg: Config, backend) -> Config:
+    """``cfg`` as it runs on ``backend``: every design retimed to its control period
+    (:func:`zmpwalk.engine.period.retime`), then the backend's own design adjustments
+    (``backend.design``: the estimator for the simulator's ideal sensors)."""
+    from zmpwalk.engine.period import retime
+
+    return backend.design(retime(cfg, backend.period(cfg)))

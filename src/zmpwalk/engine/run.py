@@ -214,11 +214,10 @@ def run_walk(
         if not has_display():
             warn(stream, "no display for the viewer, running headless")
             viewer = False
-    from zmpwalk.engine.backends import SimBackend
-    from zmpwalk.engine.period import retime
+    from zmpwalk.engine.backends import SimBackend, configured
 
     backend = SimBackend() if backend is None else backend
-    cfg = backend.design(retime(cfg, backend.period(cfg)))
+    cfg = configured(cfg, backend)
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:
         warn(stream, message)

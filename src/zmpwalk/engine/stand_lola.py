@@ -35,12 +35,11 @@ def _row(frame, tilt: float) -> list[float]:
 def run_lola_stand(cfg: Config, robot_spec: str, out_dir: str | Path, duration: float) -> dict:
     """The stand on a LoLA robot (``robot_spec``: ``lola[:PATH]``) for ``duration`` seconds of
     its frames; writes ``out_dir`` like the simulated stand and returns the metrics."""
-    from zmpwalk.engine.backends import parse_robot
-    from zmpwalk.engine.period import retime
+    from zmpwalk.engine.backends import configured, parse_robot
     from zmpwalk.engine.walk import standing_posture
 
     backend = parse_robot(robot_spec)
-    cfg = retime(cfg, backend.period(cfg))
+    cfg = configured(cfg, backend)
     posture = standing_posture(cfg, backend.base_posture(cfg))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

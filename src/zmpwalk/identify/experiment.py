@@ -170,16 +170,12 @@ class _Probe:
     def tilt(frame: SensorFrame) -> float:
         return float(math.acos(min(1.0, max(-1.0, frame.imu_rot[2, 2]))))
 
-    def com(self, frame: SensorFrame) -> np.ndarray:
-        """(2,) measured CoM offset from the stance's nominal CoM (world x, y) [m]."""
-        off = level_to_world_offset(frame, self.planned, ("left", "right"))
-        return encoder_com_level(frame, self.body.com(frame.q))[:2] + off - self.st.com[:2]
-
-    def zmp(self, frame: SensorFrame) -> np.ndarray:
-        """(2,) the FSRs' ZMP offset from the stance's nominal CoM (world x, y) [m], placed
-        like :meth:`com`."""
-        off = level_to_world_offset(frame, self.planned, ("left", "right"))
-        return np.asarray(frame.zmp, dtype=float)[:2] + off - self.st.com[:2]
+    def measure(self, frame: SensorFrame) -> tuple[np.ndarray, np.ndarray]:
+        """(2,) each: the measured CoM and the FSRs' ZMP as offsets from the stance's nominal
+        CoM (world x, y) [m], both placed by legged odometry on the two planted feet."""
+        off = level_to_world_offset(frame, self.planned, ("left", "right")) - self.st.com[:2]
+        com = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
+        return com, np.asarray(frame.zmp, dtype=float)[:2] + off
 
     def check(self, frame: SensorFrame, com: np.ndarray, target: np.ndarray) -> str | None:
         """Why the run must stop now, or None."""
@@ -234,7 +230,8 @@ def _run_axis(
     direction[i] = 1.0
     for k in range(n):
         frame = robot.read()
-        t[k], y[k], tilt[k], zmp[k] = frame.t, probe.com(frame), probe.tilt(frame), probe.zmp(frame)
+        t[k], tilt[k] = frame.t, probe.tilt(frame)
+        y[k], zmp[k] = probe.measure(frame)
         if true is not None:
             true[k] = np.asarray(truth())[:2] - st.com[:2]
         target = direction * (schedule.u[k - 1] if k else 0.0)  # what the robot was sent
