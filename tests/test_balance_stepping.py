@@ -165,3 +165,62 @@ def test_relaxed_landing_follows_a_larger_push_at_once():
     need_big, _ = _need(layer, big, 0.2)
     assert need_big[0] > need_moderate[0]
     assert layer.step_offset(3, 0.3, 0.2)[0] == pytest.approx(need_big[0])
+
+
+def test_lead_deviation_extrapolates_only_a_growing_deviation():
+    """(S3) against the closed form: e + (e_k - e_{k-2}) / (2 ts) * lead on the axes where the
+    rate grows |e|; a shrinking axis, a zero lead or too short a history give e itself."""
+    ts, lead = 0.01, np.array([0.03, 0.04])
+    recent = [np.array([0.010, -0.020]), np.array([0.014, -0.026]), np.array([0.020, -0.030])]
+    got = stepping.lead_deviation(recent[-1], recent, ts, lead)
+    rate = (recent[-1] - recent[0]) / (2 * ts)  # 0.5 and -0.5 m/s
+    assert got == pytest.approx(recent[-1] + rate * lead)
+    shrinking = [np.array([0.030, -0.040]), np.array([0.025, -0.035]), np.array([0.020, -0.030])]
+    assert stepping.lead_deviation(shrinking[-1], shrinking, ts, lead) == pytest.approx(
+        shrinking[-1]
+    )
+    assert stepping.lead_deviation(recent[-1], recent, ts, (0.0, 0.0)) == pytest.approx(
+        recent[-1]
+    )
+    assert stepping.lead_deviation(recent[-1], recent[1:], ts, lead) == pytest.approx(recent[-1])
+
+
+def _first_step_tick(lead_y):
+    """(tick the layer first steps to the right, the tick computed by hand) for an encoder CoM
+    accelerating sideways at 1.5 m/s^2 (a push still acting), with step_lead_s (0, lead_y)."""
+    from zmpwalk.balance.layer import BalanceLayer
+
+    cfg = dataclasses.replace(Config().balance, step_lead_s=(0.0, lead_y))
+    layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
+    layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
+    ts, accel = layer.ts, -1.5  # to the right: towards the swing foot
+    com = [np.array([0.2, 0.05 + 0.5 * accel * (k * ts) ** 2]) for k in range(40)]
+    x_cmd = np.array([[0.2, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    reach = np.asarray(cfg.step_reach) * stepping.ankle_reach(
+        np.array([0.2, 0.05]), _sole(0.2, 0.05), layer.half, np.array([0.0, -1.0])
+    )
+    want, e_hand = None, []
+    for k in range(40):  # the encoder capture point c + v / omega, v a two-tick difference
+        v = (com[k] - com[k - 2]) / (2 * ts) if k >= 2 else np.zeros(2)
+        e_hand.append(com[k] - x_cmd[:, 0] + v / layer.omega)
+        ahead = stepping.lead_deviation(e_hand[-1], e_hand[-3:], ts, (0.0, lead_y))
+        if want is None and abs(ahead[1]) > reach[1] + cfg.step_excess[1]:
+            want = k
+    got = None
+    for k in range(40):
+        layer.observe(com[k], x_cmd)
+        offset = layer.step_offset(5, 0.3, 0.2)
+        if got is None and offset is not None and offset[1] < 0.0:
+            got = k
+    return got, want
+
+
+def test_step_lead_steps_a_growing_push_earlier():
+    """The tick the touchdown rule first steps for a push still acting, against the tick
+    computed by hand from the encoder capture point and (S3): with a 40 ms lead it comes
+    earlier than on the deviation now."""
+    now, now_hand = _first_step_tick(0.0)
+    ahead, ahead_hand = _first_step_tick(0.04)
+    assert now_hand is not None and ahead_hand is not None
+    assert (now, ahead) == (now_hand, ahead_hand)
+    assert ahead < now

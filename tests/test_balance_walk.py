@@ -142,6 +142,29 @@ def test_forward_push_mid_swing_survived_by_a_landing_that_relaxes(tmp_path):
     assert m["fell"]
 
 
+def test_late_sideways_push_survived_by_a_trigger_that_looks_ahead(tmp_path):
+    """2.25 N s to the right, starting in the middle of the left foot's single support and
+    running into the swing's last 50 ms (the push campaign's ``single_mid``, seed 0): on the
+    deviation of now the touchdown rule's trigger comes at 77 % of the swing, after
+    ``step_freeze``; the right foot lands where it was planned and the walk falls over its outer
+    edge. Looking 40 ms ahead at the deviation's rate (``step_lead_s``, the default) the trigger
+    comes before the freeze and the walk survives (docs/walking.md, "A trigger that looks
+    ahead")."""
+    from zmpwalk.gait.plan import FootstepPlanner
+
+    cfg = _cfg(repetitive=True)
+    eng, ts = cfg.engine, cfg.model.ts
+    step = FootstepPlanner(cfg.gait, eng.steps, (eng.speed, 0.0, 0.0), ts=ts).plan.steps[5]
+    assert step.support.side == "left"
+    push = Push(start=0.5 * (step.ss_begin + step.ss_end) * ts, duration=0.1,
+                force=(0.0, -22.5, 0.0))  # fmt: skip
+    m = run_walk(cfg, tmp_path / "ahead", pushes=[push], progress=False, plots=False)
+    assert not m["fell"] and m["steps_completed"] == 8
+    now = _cfg(repetitive=True, balance={"step_lead_s": (0.0, 0.0)})
+    m = run_walk(now, tmp_path / "now", pushes=[push], progress=False, plots=False)
+    assert m["fell"]
+
+
 def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     """2.2 N s to the right (issue 12's target) in the double support after step 5, before the
     right foot swings (preview control, as benchmarks/pushes.py): the default walk re-times

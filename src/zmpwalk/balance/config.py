@@ -103,6 +103,21 @@ class BalanceConfig:
         "the swing's second half then stepped only after step_freeze, docs/walking.md \"A "
         "landing that relaxes\")",
     )  # fmt: skip
+    step_lead_s: tuple[float, float] = param(
+        (0.0, 0.04), ge=0.0, le=0.2,
+        doc="touchdown rule: from step_lead_phase of the swing on, the trigger compares the "
+        "deviation this far ahead (x, y) [s], extrapolated at its measured rate while it grows "
+        "(a push still acting) and not towards the support foot, with step_excess (0: the "
+        "deviation now; y 0.04 since the ninth round: a push in the swing's second half "
+        "crossed the trigger only after step_freeze, docs/walking.md \"A trigger that looks "
+        "ahead\")",
+    )  # fmt: skip
+    step_lead_phase: float = param(
+        0.5, ge=0.0, le=1.0,
+        doc="touchdown rule: the swing phase from which the trigger looks step_lead_s ahead "
+        "[0-1] (earlier, where a push in the double support is caught, it steps on the "
+        "deviation now)",
+    )  # fmt: skip
     step_reach: tuple[float, float] = param(
         (0.5, 0.75), ge=0.0, le=1.0,
         doc="touchdown rule: the share (x, y) of the sole's CoP travel from the plan's ZMP the "

@@ -78,6 +78,7 @@ class BalanceLayer:
         self.encoder_xi.reset()
         self._support = None  # (sole pose 4x4, plan ZMP (2,), side) in single support
         self._encoder_gain = 1.0
+        self._deviations: list[np.ndarray] = []  # the step rule's last 3 deviations (its rate)
         self._landing = (None, np.zeros(2))  # (swing step, its correction) until it lands
         self._ramp_left = None  # the part of a landing replan still to apply (2, 3)
         self._recovering = 0  # ticks left of a push recovery (the touchdown rule stepped)
@@ -186,6 +187,7 @@ class BalanceLayer:
         by ``gain`` (``engine.feedback_gain``: 0 = no sensor reaches the layer)."""
         self.encoder_xi.update(com_enc, x_cmd)
         self._encoder_gain = float(gain)
+        self._deviations = (self._deviations + [self._step_deviation().copy()])[-3:]
         self._recovering = max(self._recovering - 1, 0)
 
     @property
@@ -198,12 +200,21 @@ class BalanceLayer:
             return self._encoder_gain * self.encoder_xi.deviation
         return self.xi_error
 
-    def _reach(self):
-        """(deviation e (2,), what the support ankle holds (2,), axes stepping (2,) bool)."""
+    def _reach(self, lead: bool = False):
+        """(deviation e (2,), what the support ankle holds (2,), axes stepping (2,) bool); with
+        ``lead`` the axes step on the deviation ``step_lead_s`` ahead (S3), except where it
+        points towards the support foot (unless ``step_inward``: the landing does not move
+        there, and an earlier trigger would only cut the predictive controller's feedback)."""
         sole, p_plan, _ = self._support
         e = self._step_deviation()
         reach = np.asarray(self.cfg.step_reach) * stepping.ankle_reach(p_plan, sole, self.half, e)
-        return e, reach, np.abs(e) > reach + np.asarray(self.cfg.step_excess)
+        ahead = e
+        if lead:
+            lead_s = np.asarray(self.cfg.step_lead_s, dtype=float)
+            if not self.cfg.step_inward:
+                lead_s = np.where(e * self.inward() > 0.0, 0.0, lead_s)
+            ahead = stepping.lead_deviation(e, self._deviations, self.ts, lead_s)
+        return e, reach, np.abs(ahead) > reach + np.asarray(self.cfg.step_excess)
 
     def inward(self) -> np.ndarray | None:
         """Unit vector (2,) from the swinging foot towards the support foot (None: no swing)."""
@@ -231,12 +242,13 @@ class BalanceLayer:
         """Sign (2,) of the step rule's capture-point deviation (where a step would go)."""
         return np.sign(self._step_deviation())
 
-    def _touchdown_offset(self, time_left: float):
-        """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2)."""
+    def _touchdown_offset(self, time_left: float, swing_phase: float):
+        """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2); the trigger
+        looks ``step_lead_s`` ahead from ``step_lead_phase`` of the swing on (S3)."""
         if self._support is None:
             return np.zeros(2), np.zeros(2, dtype=bool)
         sole, _, side = self._support
-        e, reach, axes = self._reach()
+        e, reach, axes = self._reach(lead=swing_phase >= self.cfg.step_lead_phase)
         e_td = stepping.touchdown_deviation(e, reach, self.omega, time_left)
         offset = stepping.capture_step(e_td, np.full(2, self.cfg.step_margin))
         if not self.cfg.step_inward:  # the swing foot is not moved towards the support foot
@@ -264,7 +276,7 @@ class BalanceLayer:
             held = np.zeros(2)
         grown, axes = np.zeros(2), np.zeros(2, dtype=bool)
         if self.cfg.step_rule == "touchdown":
-            grown, axes = self._touchdown_offset(time_left)
+            grown, axes = self._touchdown_offset(time_left, swing_phase)
         elif self.saturated:
             grown = design.capture_step_offset(
                 self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)

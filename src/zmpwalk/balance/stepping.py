@@ -29,7 +29,9 @@ import math
 
 import numpy as np
 
-__all__ = ["EncoderCapturePoint", "touchdown_deviation", "capture_step", "ankle_reach"]
+__all__ = [
+    "EncoderCapturePoint", "touchdown_deviation", "capture_step", "ankle_reach", "lead_deviation",
+]
 
 
 class EncoderCapturePoint:
@@ -123,3 +125,17 @@ def capture_step(e_touchdown: np.ndarray, absorb: np.ndarray) -> np.ndarray:
     ``sign(e) max(|e| - absorb, 0)``, ``absorb`` (2,) the CoP travel left to the next ankle."""
     e = np.asarray(e_touchdown, dtype=float)
     return np.sign(e) * np.maximum(np.abs(e) - np.asarray(absorb, dtype=float), 0.0)
+
+
+def lead_deviation(e: np.ndarray, recent, ts: float, lead_s) -> np.ndarray:
+    """The deviation (2,) ``lead_s`` (2,) [s] ahead of ``e`` (2,) for the step trigger (S3):
+    ``e + e_dot lead_s`` per axis where the rate ``e_dot`` (the two-tick difference of the last
+    three deviations ``recent``, oldest first, ``ts`` [s] apart) grows ``|e|``; ``e`` elsewhere
+    (a deviation that shrinks or holds is not extrapolated)."""
+    e = np.asarray(e, dtype=float)
+    lead = np.asarray(lead_s, dtype=float)
+    if len(recent) < 3 or not lead.any():
+        return e
+    rate = (np.asarray(recent[-1]) - np.asarray(recent[0])) / (2.0 * ts)
+    growing = np.sign(rate) == np.sign(e)
+    return np.where(growing, e + rate * lead, e)
