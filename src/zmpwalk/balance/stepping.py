@@ -20,7 +20,12 @@ capture-point deviation from the plan and ``dp`` the ZMP's deviation from the pl
     e(t) = dp_max + (e0 - dp_max) exp(omega t)          for |e0| > |dp_max|        (S1)
 
 and the foot lands at the offset ``sign(e) max(|e(t_td)| - absorb, 0)`` from its planned
-target (S2): the next support then holds the remaining ``absorb`` with its ankle.
+target (S2): the next support then holds the remaining ``absorb`` with its ankle. The rule
+steps when ``|e|`` exceeds what the ankle holds by ``step_excess``; from ``step_lead_phase`` of
+the swing on it compares the deviation ``lead`` ahead instead, at its measured rate while that
+rate grows ``|e|`` (a push still acting, which S1 does not model):
+
+    e_ahead = e + e_dot_measured lead                                                 (S3)
 """
 
 from __future__ import annotations
