@@ -185,9 +185,10 @@ def test_lead_deviation_extrapolates_only_a_growing_deviation():
     assert stepping.lead_deviation(recent[-1], recent[1:], ts, lead) == pytest.approx(recent[-1])
 
 
-def _first_step_tick(lead_y):
+def _first_step_tick(lead_y, swing_phase=0.6):
     """(tick the layer first steps to the right, the tick computed by hand) for an encoder CoM
-    accelerating sideways at 1.5 m/s^2 (a push still acting), with step_lead_s (0, lead_y)."""
+    accelerating sideways at 1.5 m/s^2 (a push still acting), with step_lead_s (0, lead_y), at
+    ``swing_phase`` (the look-ahead applies from step_lead_phase, 0.5, on)."""
     from zmpwalk.balance.layer import BalanceLayer
 
     cfg = dataclasses.replace(Config().balance, step_lead_s=(0.0, lead_y))
@@ -203,13 +204,14 @@ def _first_step_tick(lead_y):
     for k in range(40):  # the encoder capture point c + v / omega, v a two-tick difference
         v = (com[k] - com[k - 2]) / (2 * ts) if k >= 2 else np.zeros(2)
         e_hand.append(com[k] - x_cmd[:, 0] + v / layer.omega)
-        ahead = stepping.lead_deviation(e_hand[-1], e_hand[-3:], ts, (0.0, lead_y))
+        lead = (0.0, lead_y) if swing_phase >= cfg.step_lead_phase else (0.0, 0.0)
+        ahead = stepping.lead_deviation(e_hand[-1], e_hand[-3:], ts, lead)
         if want is None and abs(ahead[1]) > reach[1] + cfg.step_excess[1]:
             want = k
     got = None
     for k in range(40):
         layer.observe(com[k], x_cmd)
-        offset = layer.step_offset(5, 0.3, 0.2)
+        offset = layer.step_offset(5, swing_phase, 0.2)
         if got is None and offset is not None and offset[1] < 0.0:
             got = k
     return got, want
@@ -218,9 +220,30 @@ def _first_step_tick(lead_y):
 def test_step_lead_steps_a_growing_push_earlier():
     """The tick the touchdown rule first steps for a push still acting, against the tick
     computed by hand from the encoder capture point and (S3): with a 40 ms lead it comes
-    earlier than on the deviation now."""
+    earlier than on the deviation now, in the swing's second half only."""
     now, now_hand = _first_step_tick(0.0)
     ahead, ahead_hand = _first_step_tick(0.04)
-    assert now_hand is not None and ahead_hand is not None
-    assert (now, ahead) == (now_hand, ahead_hand)
-    assert ahead < now
+    early, early_hand = _first_step_tick(0.04, swing_phase=0.3)
+    assert None not in (now_hand, ahead_hand, early_hand)
+    assert (now, ahead, early) == (now_hand, ahead_hand, early_hand)
+    assert ahead < now and early == now
+
+
+def test_step_lead_leaves_a_push_towards_the_support_foot_to_the_deviation_now():
+    """The same push to the left, towards the left support foot (the landing does not move
+    there): the trigger does not look ahead, with or without step_lead_s."""
+    from zmpwalk.balance.layer import BalanceLayer
+
+    ticks = []
+    for lead_y in (0.0, 0.04):
+        cfg = dataclasses.replace(Config().balance, step_lead_s=(0.0, lead_y))
+        layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
+        layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
+        x_cmd = np.array([[0.2, 0.0, 0.0], [0.05, 0.0, 0.0]])
+        for k in range(40):
+            layer.observe(np.array([0.2, 0.05 + 0.75 * (k * 0.01) ** 2]), x_cmd)
+            layer.step_offset(5, 0.6, 0.2)
+            if layer.recovering:  # the rule stepped (an inward landing is not moved)
+                ticks.append(k)
+                break
+    assert len(ticks) == 2 and ticks[0] == ticks[1]
