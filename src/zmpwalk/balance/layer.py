@@ -262,7 +262,8 @@ class BalanceLayer:
         """Landing correction (2,) [m] of the swinging foot, or ``None`` to keep the landing.
 
         Before ``step_freeze`` of the swing. ``step_rule = "touchdown"``: where the capture-point
-        deviation exceeds what the support ankle can hold by ``step_excess``, the deviation
+        deviation (from ``step_lead_phase`` on: ``step_lead_s`` ahead, S3) exceeds what the
+        support ankle can hold by ``step_excess``, the deviation
         expected at touchdown less ``step_margin`` (:mod:`~zmpwalk.balance.stepping`, S1-S2);
         ``"grown"``: while the CoP is saturated, the deviation grown to touchdown less
         ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`). Bounded by
