@@ -96,11 +96,12 @@ def test_encoder_capture_point_reads_no_push_in_a_jump_of_its_base():
     assert out[1] == pytest.approx((0.3 + 0.04 / (2 * ts)) / omega)
 
 
-def _layer_in_single_support(relax_s: float):
-    """A layer in the left foot's single support, the plan's ZMP on the sole centre."""
+def _layer_in_single_support(relax_s: float = 0.05, **balance):
+    """A layer in the left foot's single support, the plan's ZMP on the sole centre (the
+    default ``[balance]`` with ``step_relax_s`` and the ``balance`` keys replaced)."""
     from zmpwalk.balance.layer import BalanceLayer
 
-    cfg = dataclasses.replace(Config().balance, step_relax_s=relax_s)
+    cfg = dataclasses.replace(Config().balance, step_relax_s=relax_s, **balance)
     layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
     layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
     return layer
@@ -189,11 +190,8 @@ def _first_step_tick(lead_y, swing_phase=0.6):
     """(tick the layer first steps to the right, the tick computed by hand) for an encoder CoM
     accelerating sideways at 1.5 m/s^2 (a push still acting), with step_lead_s (0, lead_y), at
     ``swing_phase`` (the look-ahead applies from step_lead_phase, 0.5, on)."""
-    from zmpwalk.balance.layer import BalanceLayer
-
-    cfg = dataclasses.replace(Config().balance, step_lead_s=(0.0, lead_y))
-    layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
-    layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
+    layer = _layer_in_single_support(step_lead_s=(0.0, lead_y))
+    cfg = layer.cfg
     ts, accel = layer.ts, -1.5  # to the right: towards the swing foot
     com = [np.array([0.2, 0.05 + 0.5 * accel * (k * ts) ** 2]) for k in range(40)]
     x_cmd = np.array([[0.2, 0.0, 0.0], [0.05, 0.0, 0.0]])
@@ -232,13 +230,9 @@ def test_step_lead_steps_a_growing_push_earlier():
 def test_step_lead_leaves_a_push_towards_the_support_foot_to_the_deviation_now():
     """The same push to the left, towards the left support foot (the landing does not move
     there): the trigger does not look ahead, with or without step_lead_s."""
-    from zmpwalk.balance.layer import BalanceLayer
-
     ticks = []
     for lead_y in (0.0, 0.04):
-        cfg = dataclasses.replace(Config().balance, step_lead_s=(0.0, lead_y))
-        layer = BalanceLayer(cfg, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
-        layer._support = (_sole(0.2, 0.05), np.array([0.2, 0.05]), "left")
+        layer = _layer_in_single_support(step_lead_s=(0.0, lead_y))
         x_cmd = np.array([[0.2, 0.0, 0.0], [0.05, 0.0, 0.0]])
         for k in range(40):
             layer.observe(np.array([0.2, 0.05 + 0.75 * (k * 0.01) ** 2]), x_cmd)
