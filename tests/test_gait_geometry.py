@@ -19,10 +19,27 @@ def _orient(a, b, c) -> float:
     return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 
 
-def _segments_cross(p1, p2, q1, q2) -> bool:
-    d1, d2 = _orient(q1, q2, p1), _orient(q1, q2, p2)
-    d3, d4 = _orient(p1, p2, q1), _orient(p1, p2, q2)
-    return (d1 * d2 < 0) and (d3 * d4 < 0)
+def _on_segment(pt, a, b, tol: float) -> bool:
+    """``pt`` (known to be collinear with a-b) lies within the segment's bounding box."""
+    return (min(a[0], b[0]) - tol <= pt[0] <= max(a[0], b[0]) + tol
+            and min(a[1], b[1]) - tol <= pt[1] <= max(a[1], b[1]) + tol)  # fmt: skip
+
+
+def _segments_cross(p1, p2, q1, q2, tol: float = 1e-12) -> bool:
+    """Segments p1-p2 and q1-q2 share a point (crossing, touching or overlapping collinearly).
+
+    An orientation within ``tol`` (relative to the segments' lengths) counts as collinear: the
+    rounding of points that lie on one line gives orientations of either sign, which strict sign
+    tests take for a crossing (two parallel feet side by side have collinear front edges).
+    """
+    scale = max(np.ptp(np.array([p1, p2, q1, q2]), axis=0).max(), 1e-300)
+    eps = tol * scale * scale
+    d = [_orient(q1, q2, p1), _orient(q1, q2, p2), _orient(p1, p2, q1), _orient(p1, p2, q2)]
+    sign = [0 if abs(v) <= eps else (1 if v > 0 else -1) for v in d]
+    if sign[0] * sign[1] < 0 and sign[2] * sign[3] < 0:
+        return True  # a proper crossing
+    ends = ((p1, q1, q2), (p2, q1, q2), (q1, p1, p2), (q2, p1, p2))
+    return any(s == 0 and _on_segment(pt, a, b, tol * scale) for s, (pt, a, b) in zip(sign, ends))
 
 
 def inside_convex(point, poly: np.ndarray, tol: float = 0.0) -> bool:
@@ -81,6 +98,31 @@ def test_rectangles_side_by_side_have_the_gap_between_them():
     b = rectangle(0.0, 0.1, 0.0, 0.157, 0.088)
     assert not polygons_intersect(a, b)
     assert abs(polygon_distance(a, b) - 0.012) < 1e-12
+
+
+def test_collinear_segments_apart_do_not_cross():
+    # four points on one line whose rounded orientations have the signs of a proper crossing
+    p1, p2 = (-0.026413381052036757, 0.10062315148562187), (0.02497105702993487, 0.07013675703623899)
+    q1, q2 = (0.07719063640094764, 0.03915487314084801), (0.08757886321778918, 0.03299153668745195)
+    assert not _segments_cross(p1, p2, q1, q2)
+    assert not _segments_cross(q1, q2, p1, p2)
+
+
+def test_touching_and_overlapping_segments_share_a_point():
+    assert _segments_cross((0.0, 0.0), (1.0, 0.0), (1.0, 0.0), (2.0, 1.0))  # a shared end
+    assert _segments_cross((0.0, 0.0), (2.0, 0.0), (1.0, 0.0), (1.0, 1.0))  # an end on the other
+    assert _segments_cross((0.0, 0.0), (2.0, 0.0), (1.0, 0.0), (3.0, 0.0))  # collinear overlap
+    assert not _segments_cross((0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0))  # collinear apart
+    assert not _segments_cross((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0))  # parallel
+
+
+def test_parallel_feet_side_by_side_do_not_overlap():
+    for theta in np.linspace(-np.pi, np.pi, 73):
+        c, s = np.cos(theta), np.sin(theta)
+        a = rectangle(0.3 * c, 0.3 * s, theta, 0.157, 0.088)
+        b = rectangle(0.3 * c - 0.1 * s, 0.3 * s + 0.1 * c, theta, 0.157, 0.088)
+        assert not polygons_intersect(a, b)
+        assert abs(polygon_distance(a, b) - 0.012) < 1e-9
 
 
 def test_crossed_rectangles_intersect_without_corner_inside():
