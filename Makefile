@@ -7,7 +7,7 @@ OUT    ?= runs/demo
 export MPLBACKEND ?= Agg
 export MUJOCO_GL ?= egl
 
-.PHONY: install demo figures test test-fast lint bench clean
+.PHONY: install demo figures test test-fast lint bench reference clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/zmpwalk bench --json benchmarks/results.json
+
+# docs/reference/config.md, generated from the keys' declarations (tests/test_config_reference.py)
+reference: $(STAMP)
+	$(BIN)/zmpwalk config --reference > docs/reference/config.md.tmp
+	mv docs/reference/config.md.tmp docs/reference/config.md
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info
