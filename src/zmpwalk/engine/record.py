@@ -17,13 +17,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
+from zmpwalk.nao.description import JOINT_NAMES
+
 __all__ = [
     "TickRecord", "COL", "LOG_COLUMNS", "ENGINE_COLUMNS", "TRUTH_COLUMNS", "TEXT_COLUMNS",
-    "period_moments", "period_weights",
+    "JOINT_COLUMNS", "POSTURE_COLUMNS", "posture_fields", "period_moments", "period_weights",
 ]  # fmt: skip
 
 NAN = math.nan
@@ -109,6 +112,49 @@ class TickRecord:
     zmp_period_std_y: float = NAN  # truth
     zmp_period_ramp_x: float = NAN  # truth: its least-squares change across the period
     zmp_period_ramp_y: float = NAN  # truth
+    # the measured posture (what a replay draws the body with; every backend has it): the
+    # torso's roll and pitch from the IMU and the joint encoders, one column per joint of
+    # zmpwalk.nao.description.JOINT_NAMES (POSTURE_COLUMNS; posture_fields fills them)
+    imu_roll: float = NAN  # torso roll from the IMU orientation (x-y-z Euler, world) [rad]
+    imu_pitch: float = NAN  # torso pitch from the IMU orientation [rad]
+    q_HeadYaw: float = NAN
+    q_HeadPitch: float = NAN
+    q_LShoulderPitch: float = NAN
+    q_LShoulderRoll: float = NAN
+    q_LElbowYaw: float = NAN
+    q_LElbowRoll: float = NAN
+    q_LWristYaw: float = NAN
+    q_LHand: float = NAN
+    q_RShoulderPitch: float = NAN
+    q_RShoulderRoll: float = NAN
+    q_RElbowYaw: float = NAN
+    q_RElbowRoll: float = NAN
+    q_RWristYaw: float = NAN
+    q_RHand: float = NAN
+    q_LHipYawPitch: float = NAN
+    q_LHipRoll: float = NAN
+    q_LHipPitch: float = NAN
+    q_LKneePitch: float = NAN
+    q_LAnklePitch: float = NAN
+    q_LAnkleRoll: float = NAN
+    q_RHipYawPitch: float = NAN
+    q_RHipRoll: float = NAN
+    q_RHipPitch: float = NAN
+    q_RKneePitch: float = NAN
+    q_RAnklePitch: float = NAN
+    q_RAnkleRoll: float = NAN
+
+    @staticmethod
+    def posture(q, imu_rot) -> dict[str, float]:
+        """The posture columns of one tick as keyword arguments
+        (``TickRecord(..., **TickRecord.posture(q, rot))``): the measured joint angles ``q``
+        (26,) in ``JOINT_NAMES`` order and the torso's roll and pitch from the IMU orientation
+        ``imu_rot`` (3, 3), torso to world (``R = Rz(yaw) Ry(pitch) Rx(roll)``)."""
+        r20, r21, r22 = float(imu_rot[2][0]), float(imu_rot[2][1]), float(imu_rot[2][2])
+        out = dict(zip(JOINT_COLUMNS, np.asarray(q, dtype=float).tolist(), strict=True))
+        out["imu_roll"] = math.atan2(r21, r22)
+        out["imu_pitch"] = math.asin(max(-1.0, min(1.0, -r20)))
+        return out
 
     def add_truth(self, truth, torso_tilt: float, outside: float, distance: float) -> None:
         """Fill the truth fields from a :class:`~zmpwalk.nao.interface.GroundTruth` taken after
@@ -195,6 +241,15 @@ _TRUTH_ONLY = (
 )  # fmt: skip
 TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c.startswith(_TRUTH_ONLY))
 ENGINE_COLUMNS: tuple[str, ...] = tuple(c for c in LOG_COLUMNS if c not in TRUTH_COLUMNS)
+JOINT_COLUMNS: tuple[str, ...] = tuple(sys.intern(f"q_{name}") for name in JOINT_NAMES)
+POSTURE_COLUMNS: tuple[str, ...] = ("imu_roll", "imu_pitch", *JOINT_COLUMNS)
+# interned: keyword arguments with the parameters' own string objects are matched at once
+if not set(JOINT_COLUMNS) <= set(LOG_COLUMNS):  # the fields above follow the robot description
+    raise RuntimeError("TickRecord's q_* fields must be the joints of zmpwalk.nao.description")
+
+
+posture_fields = TickRecord.posture
+
 TEXT_COLUMNS: tuple[str, ...] = tuple(
     f.name for f in dataclasses.fields(TickRecord) if f.type in ("str", str)
 )

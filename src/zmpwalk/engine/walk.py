@@ -590,4 +590,5 @@ class WalkEngine:
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
             stiffness_est=math.nan if self.stiffness is None else self.stiffness.stiffness,
             stiffness_scale=self._servo_scale,
+            **TickRecord.posture(frame.q, frame.imu_rot),
         )  # fmt: skip
