@@ -152,7 +152,7 @@ def step_phase(plan, j: int) -> StepPhase | None:
     or ``None`` outside the walking steps (standing, the first step's start-up, the final shift)."""
     if j < 0 or j >= plan.n_samples:
         return None
-    s = int(plan.step_of[j])
+    s = plan.step_index_at(j)
     if s < 1 or s >= len(plan.steps):
         return None
     st = plan.steps[s]

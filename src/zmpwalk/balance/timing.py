@@ -132,7 +132,7 @@ def step_room(support, target, sign, step_max: float, gait, inward=None) -> np.n
         d[i] = (1.0 if sign[i] >= 0 else -1.0) * step_max
         if inward is not None and float(d @ np.asarray(inward)) > 1e-9:
             continue
-        probe = Footstep._unchecked(base[0] + d[0], base[1] + d[1], target.theta, target.side)
+        probe = Footstep.trusted(base[0] + d[0], base[1] + d[1], target.theta, target.side)
         got, _ = clip_to_reachable(support, probe, gait)
         room[i] = max((np.array([got.x, got.y]) - base)[i] * np.sign(d[i]), 0.0)
     return room

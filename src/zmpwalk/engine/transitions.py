@@ -61,19 +61,14 @@ def blend_pose(commanded: np.ndarray, measured: np.ndarray, weight: float) -> np
     return out
 
 
-def double_support_progress(phase: np.ndarray, k: int) -> float | None:
-    """Fraction (0-1) of the double support at tick ``k`` elapsed, from the plan's phase codes
-    (0 = double support); ``None`` if ``k`` is in single support. A double support that runs to
-    the end of the plan (the final stand) counts as ending there."""
-    if phase[k] != 0:
+def double_support_progress(plan, k: int) -> float | None:
+    """Fraction (0-1) of the double support at tick ``k`` elapsed (``plan``: a
+    :class:`~zmpwalk.gait.plan.WalkPlan`); ``None`` if ``k`` is in single support. A double
+    support that runs to the end of the plan (the final stand) counts as ending there."""
+    run = plan.double_support_run(k)
+    if run is None:
         return None
-    n = len(phase)
-    begin = k
-    while begin > 0 and phase[begin - 1] == 0:
-        begin -= 1
-    end = k
-    while end + 1 < n and phase[end + 1] == 0:
-        end += 1
+    begin, end = run
     if end == begin:
         return 1.0
     return (k - begin) / (end - begin)

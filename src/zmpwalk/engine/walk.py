@@ -76,7 +76,7 @@ _SOFTENED = np.concatenate([nao.LEG_INDEX[s] for s in nao.SIDES])  # the leg joi
 
 def _step_at(plan, k: int):
     """The step in progress at tick ``k`` (in double support: the next one; None after the last)."""
-    j = int(plan.step_of[k])
+    j = plan.step_index_at(k)
     return None if j < 0 else plan.steps[j]
 
 
@@ -111,9 +111,16 @@ class WalkEngine:
             gait = dataclasses.replace(
                 gait, step_correction_max=gait.step_correction_max + cfg.balance.step_max
             )
+        self.window_length = self.controller.length
+        if self.hold_planner is not None:
+            self.window_length = max(self.window_length, self.hold_planner.length)
+        # the rolling plan: steps planned as far as the longest window and two steps beyond
+        # (re-timed swings read ahead of the clock; docs/design/tick.md, "The rolling plan")
+        period = round((cfg.gait.single_support_s + cfg.gait.double_support_s) / cfg.model.ts)
         self.planner = SteeredPlanner(
-            gait, eng.steps, (eng.speed, eng.lateral, eng.turn), ts=cfg.model.ts
-        )
+            gait, eng.steps, (eng.speed, eng.lateral, eng.turn), ts=cfg.model.ts,
+            horizon_ticks=self.window_length + 2 * period,
+        )  # fmt: skip
         self.clip_messages = [c.message() for c in self.planner.plan.command_clips if c.clipped]
         self.estimator = EstimatorChain(self.model, cfg.estimation)
         self.body = kinematics.BodyModel()
@@ -130,7 +137,6 @@ class WalkEngine:
             eng.stabilizer_gyro, eng.stabilizer_tilt, (eng.torso_pitch, 0.0),
             support_only=eng.stabilizer_support_only, limit=eng.stabilizer_limit,
         )  # fmt: skip
-        self.window_length = self.controller.length
         self.k = 0  # the plan's tick (ahead of real time by clock.skipped after shortened steps)
         self.ticks = 0  # real ticks walked
         self.clock = StepClock()  # step timing adjustment (balance/timing.py)
@@ -213,7 +219,7 @@ class WalkEngine:
         foot_world = support.matrix()
         if self._anchor and self.odometry.side == support.side:  # where odometry has the foot
             x, y, th = self.odometry.pose
-            foot_world = Footstep._unchecked(float(x), float(y), float(th), support.side).matrix()
+            foot_world = Footstep.trusted(float(x), float(y), float(th), support.side).matrix()
         pos = foot_world[:3, 3] - rot @ foot_in_torso[:3, 3]
         return pose_matrix(rot, pos)
 
@@ -349,7 +355,7 @@ class WalkEngine:
         loads = (frame.load_left, frame.load_right)
         progress = None  # balance.load_split = "ramp": the double support's elapsed fraction
         if self.cfg.balance.load_split == "ramp":
-            progress = double_support_progress(self.plan.phase, fs_next.k)
+            progress = double_support_progress(self.plan, fs_next.k)
         return self.balance.apply(
             q, torso, soles, contact, self.x_cmd, deviation, loads, progress
         )
@@ -410,7 +416,7 @@ class WalkEngine:
         (the foot-to-foot transform measured at the end of the double support, both feet
         loaded) and re-anchor the plan's remaining steps on it."""
         plan = self.plan
-        if k == 0 or plan.phase[k] == 0 or plan.phase[k - 1] != 0 or k == self._hooked:
+        if k == 0 or k == self._hooked or plan.phase_at(k) == 0 or plan.phase_at(k - 1) != 0:
             return
         self._hooked = k  # a held plan clock (a lengthened swing) sees this tick again
         step = _step_at(plan, k)
@@ -466,8 +472,8 @@ class WalkEngine:
         if not all(np.isfinite(values)):
             raise ValueError(f"target must be finite (x, y, theta), got {(x, y, theta)!r}")
         stance = compose_pose(values, invert_pose(self.torso_in_stance))
-        nominal = self.planner.nominal_planner._steps
-        first = self.planner._first_unstarted(self.k)
+        nominal = self.planner.nominal_planner.steps
+        first = self.planner.first_unstarted(self.k)
         if first >= len(nominal):
             raise ValueError("the walk is closing its last step; a target can no longer be set")
         st = nominal[first]
@@ -486,7 +492,7 @@ class WalkEngine:
         the start stance (the nominal plan integrates the applied commands step by step)."""
         if self.target is not None:
             return self.target
-        left, right = self.planner.nominal.final_stance
+        left, right = self.planner.nominal_final_stance()
         centre = (0.5 * (left.x + right.x), 0.5 * (left.y + right.y),
                   mean_angle(left.theta, right.theta))  # fmt: skip
         return tuple(float(v) for v in compose_pose(centre, self.torso_in_stance))
@@ -500,6 +506,7 @@ class WalkEngine:
         frame = robot.read()
         if self.open_ended:
             self.planner.extend(k)
+        self.planner.advance(k)
         self._odometry_hook(frame, k)
         plan = self.plan
         fs = plan.foot_state(k)

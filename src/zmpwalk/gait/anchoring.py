@@ -43,7 +43,7 @@ def transform_footstep(pose: Footstep, old: Footstep, new: Footstep) -> Footstep
     dth = new.theta - old.theta
     c, s = math.cos(dth), math.sin(dth)
     ex, ey = pose.x - old.x, pose.y - old.y
-    return Footstep._unchecked(
+    return Footstep.trusted(
         new.x + c * ex - s * ey, new.y + s * ex + c * ey, pose.theta + dth, pose.side
     )
 
@@ -55,7 +55,7 @@ def blend_footstep(
     dx = min(max(gain * (b.x - a.x), -max_shift), max_shift)
     dy = min(max(gain * (b.y - a.y), -max_shift), max_shift)
     dth = min(max(gain * (b.theta - a.theta), -max_turn), max_turn)
-    return Footstep._unchecked(a.x + dx, a.y + dy, a.theta + dth, a.side)
+    return Footstep.trusted(a.x + dx, a.y + dy, a.theta + dth, a.side)
 
 
 def anchored_steps(
@@ -114,7 +114,7 @@ def partial_anchor(planned: Footstep, measured: Footstep, cfg: GaitConfig) -> Fo
     c, s = math.cos(planned.theta), math.sin(planned.theta)
     ex, ey = measured.x - planned.x, measured.y - planned.y
     fx, fy = wx * (c * ex + s * ey), wy * (-s * ex + c * ey)
-    return Footstep._unchecked(
+    return Footstep.trusted(
         planned.x + c * fx - s * fy, planned.y + s * fx + c * fy,
         planned.theta + wth * (measured.theta - planned.theta), planned.side,
     )  # fmt: skip
@@ -126,7 +126,7 @@ def _moved_after(later: Sequence[Step], j: int, dx: float, dy: float) -> list[St
     swing starts from step ``j + 2`` on (step ``j + 1`` swings the foot that supported ``j``)."""
 
     def move(f: Footstep) -> Footstep:
-        return Footstep._unchecked(f.x + dx, f.y + dy, f.theta, f.side)
+        return Footstep.trusted(f.x + dx, f.y + dy, f.theta, f.side)
 
     return [
         Step(st.index, st.swing_side, move(st.support),
@@ -143,22 +143,37 @@ class _NominalPlanner(FootstepPlanner):
     def _replan(self, first: int) -> None:
         self._steps = build_steps(
             self.cfg, self.timing, self.start, self._commands, self._corrections,
-            self._steps[:first],
+            self._steps[:first], max(first, self.planned_steps(self._k)),
         )  # fmt: skip
+        self._plan = None
+
+    def _grow(self, until: int) -> None:
+        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands,
+                                  self._corrections, self._steps, until)  # fmt: skip
         self._plan = None
 
     @property
     def plan(self) -> WalkPlan:
         if self._plan is None:
-            self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+            self._plan = self._sampled(self._steps)
         return self._plan
+
+    def final_stance(self) -> tuple[Footstep, Footstep]:
+        """(left, right) soles the commands end on: every step planned (costs the steps not
+        planned yet, once; for the end of a walk, not for its ticks)."""
+        steps = build_steps(self.cfg, self.timing, self.start, self._commands,
+                            self._corrections, self._steps)  # fmt: skip
+        last = steps[-1]
+        return (last.target, last.support) if last.target.side == "left" else (
+            last.support, last.target)  # fmt: skip
 
 
 class SteeredPlanner(FootstepPlanner):
     """A :class:`FootstepPlanner` whose plan is anchored on measured feet and can be steered.
 
     ``plan`` is the anchored plan (the one to walk), ``nominal`` the open-loop plan of the
-    applied commands. Same arguments as :class:`FootstepPlanner`.
+    applied commands. Same arguments as :class:`FootstepPlanner`; with ``horizon_ticks`` both
+    plans roll: each change rebuilds the steps within the horizon only.
     """
 
     def __init__(
@@ -168,20 +183,32 @@ class SteeredPlanner(FootstepPlanner):
         command: Sequence[float] = (0.0, 0.0, 0.0),
         ts: float = 0.01,
         start: tuple[Footstep, Footstep] | None = None,
+        horizon_ticks: int | None = None,
     ):
-        self.nominal_planner = _NominalPlanner(cfg, n_steps, command, ts=ts, start=start)
-        super().__init__(cfg, n_steps, command, ts=ts, start=start)
+        self.nominal_planner = _NominalPlanner(cfg, n_steps, command, ts=ts, start=start,
+                                               horizon_ticks=horizon_ticks)  # fmt: skip
+        super().__init__(cfg, n_steps, command, ts=ts, start=start, horizon_ticks=horizon_ticks)
         self.stopped = False
 
     @property
     def nominal(self) -> WalkPlan:
         return self.nominal_planner.plan
 
+    def nominal_final_stance(self) -> tuple[Footstep, Footstep]:
+        """Where the applied commands put the feet at the end of the walk (open loop)."""
+        return self.nominal_planner.final_stance()
+
     # ------------------------------------------------------------------ rebuilding
+    def _nominal_steps(self) -> list[Step]:
+        nom = self.nominal_planner
+        nom._k = max(nom._k, self._k)
+        nom.advance(self._k)
+        return nom._steps
+
     def _replan(self, first: int) -> None:
         """Steps ``first ..`` rebuilt on the current plan's support of step ``first``."""
-        nominal = self.nominal_planner._steps
-        first = min(first, len(nominal))
+        nominal = self._nominal_steps()
+        first = min(first, self.nominal_planner.n_steps)
         kept = self._steps[:first]
         if first < len(nominal):
             if first == 0:  # nothing walked yet: the start stance (the first swing may change)
@@ -193,10 +220,10 @@ class SteeredPlanner(FootstepPlanner):
             self._rebuild(kept, support)
         else:
             self._steps = list(kept)
-            self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+            self._plan = self._sampled(self._steps)
 
     def _rebuild(self, kept: Sequence[Step], support: Footstep) -> None:
-        steps = anchored_steps(self.nominal_planner._steps, kept, support, self.cfg, self.start)
+        steps = anchored_steps(self._nominal_steps(), kept, support, self.cfg, self.start)
         for j, (ex, ey, kp) in sorted(self._corrections.items()):
             if j >= len(kept) and j < len(steps):
                 st = steps[j]
@@ -207,14 +234,30 @@ class SteeredPlanner(FootstepPlanner):
                                               target.y - st.target.y)  # fmt: skip
         self._steps = steps
         self._commands = list(self.nominal_planner._commands)
-        self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+        self._plan = self._sampled(self._steps)
+
+    def _grow(self, until: int) -> None:
+        """The steps that came within the horizon, following the last planned one rigidly as
+        :func:`anchored_steps` places the steps after the first rebuilt one."""
+        nominal = self._nominal_steps()
+        steps = list(self._steps)
+        for j in range(len(steps), min(until, len(nominal))):
+            nom = nominal[j]
+            target = transform_footstep(nom.target, nominal[j - 1].target, steps[-1].target)
+            steps.append(
+                Step(nom.index, nom.swing_side, steps[-1].target, steps[-1].support, target,
+                     nom.command, nom.ss_begin, nom.ss_end, nom.clipped)
+            )  # fmt: skip
+        self._steps = steps
+        self._plan = self._sampled(self._steps)
 
     def anchor(self, k: int, support: Footstep) -> None:
         """Re-anchor the plan on the measured pose of the support foot of the step whose single
-        support begins at tick ``k`` (that step and every later one are rebuilt)."""
-        j = next((st.index for st in self._steps if st.ss_begin == k), None)
-        if j is None:
+        support begins at tick ``k`` (that step and every later one planned are rebuilt)."""
+        j = self.first_unstarted(k - 1) if k > 0 else 0
+        if j >= len(self._steps) or self._steps[j].ss_begin != k:
             raise ValueError(f"no single support begins at tick {k}")
+        self._k = max(self._k, int(k))
         self._rebuild(self._steps[:j], partial_anchor(self._steps[j].support, support, self.cfg))
 
     # ------------------------------------------------------------------ steering
@@ -225,16 +268,18 @@ class SteeredPlanner(FootstepPlanner):
         if self.stopped:
             self._clips.append(clip)
             return clip
+        self._k = max(self._k, int(k))
         self.nominal_planner.set_command(*clip.applied, k)
         self._clips.append(clip)
-        self._replan(self._first_unstarted(k))
+        self._replan(self.first_unstarted(k))
         return clip
 
     def set_step_commands(self, commands: Sequence[tuple[float, float, float]], k: int = 0):
         """Per-step commands for the steps not yet started at ``k`` (the last one must be the
         closing step, (0, 0, 0)); the walk gets as many steps as that needs. Commands are
         assumed within the limits (:func:`~zmpwalk.gait.footsteps.clip_command`)."""
-        first = self._first_unstarted(k)
+        first = self.first_unstarted(k)
+        self._k = max(self._k, int(k))
         nom = self.nominal_planner
         commands = [tuple(float(v) for v in c) for c in commands]
         if not commands or commands[-1] != (0.0, 0.0, 0.0):
@@ -253,7 +298,7 @@ class SteeredPlanner(FootstepPlanner):
         nom = self.nominal_planner
         if self.stopped or not nom.stop_ramp_steps or nom.per_step:  # the usual call: cheap
             return False
-        first = self._first_unstarted(k)
+        first = self.first_unstarted(k)
         if first >= nom.n_steps - 1:
             return False
         n_walking = nom.n_steps - 1
@@ -273,7 +318,7 @@ class SteeredPlanner(FootstepPlanner):
         if self.stopped:
             return False
         self.cancel_stop_ramp(k)  # an open-ended walk does not ramp down at its horizon
-        first = self._first_unstarted(k)
+        first = self.first_unstarted(k)
         nom = self.nominal_planner
         if first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
             return False
@@ -288,7 +333,7 @@ class SteeredPlanner(FootstepPlanner):
         """End the walk standing: the first step not started at ``k`` becomes the closing step
         (or the one after it when that step is already the closing one). Returns the number of
         steps of the walk."""
-        first = self._first_unstarted(k)
+        first = self.first_unstarted(k)
         nom = self.nominal_planner
         n = max(first + 1, 1)
         if n < nom.n_steps:

@@ -77,8 +77,9 @@ class Footstep:
             object.__setattr__(self, name, _finite(f"Footstep.{name}", value))
 
     @classmethod
-    def _unchecked(cls, x: float, y: float, theta: float, side: str) -> Footstep:
-        """Internal fast constructor for values already known to be valid."""
+    def trusted(cls, x: float, y: float, theta: float, side: str) -> Footstep:
+        """A footstep of values the caller already checked (finite floats, side "left" or
+        "right"): the constructor without its checks, for the planners' inner loops."""
         obj = object.__new__(cls)
         object.__setattr__(obj, "x", x)
         object.__setattr__(obj, "y", y)
@@ -271,7 +272,7 @@ def clip_to_reachable(
 
     def make(lat: float, th: float) -> Footstep:
         x, y, yaw = _compose((support.x, support.y, support.theta), (cx, sign * lat, th))
-        return Footstep._unchecked(x, y, yaw, target.side)
+        return Footstep.trusted(x, y, yaw, target.side)
 
     def collides(lat: float, th: float) -> bool:
         return soles_overlap(support, make(lat, th), cfg.sole_length, cfg.sole_width, cfg.sole_gap)
@@ -322,7 +323,7 @@ def next_footstep(
     x, y, th = _compose(frame, (0.0, sign * half, 0.0))
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
         raise ValueError(f"command must be finite, got {tuple(command)!r}")
-    return clip_to_reachable(support, Footstep._unchecked(x, y, th, swing_side), cfg)
+    return clip_to_reachable(support, Footstep.trusted(x, y, th, swing_side), cfg)
 
 
 def correct_step(

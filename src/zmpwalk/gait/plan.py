@@ -157,8 +157,16 @@ def _mid_pose(a: Footstep, b: Footstep) -> tuple[float, float, float]:
 class WalkPlan:
     """An immutable walk plan sampled every ``ts`` (build it with :func:`plan_walk`).
 
-    Whole-plan arrays (length ``n_samples``): ``zmp_x``, ``zmp_y``, ``theta``, ``cos_theta``,
-    ``sin_theta``, ``center_x``, ``center_y``, ``phase``, ``times``; the same as a window by
+    The plan holds its steps and samples them on demand (design note ``docs/design/tick.md``,
+    "The rolling plan"): :meth:`window` computes the reference and support geometry of the ticks
+    asked for from the closed-form timeline (:class:`PhaseTiming`) and the few steps they
+    cover, so its cost depends on the window's length, never on the walk's. ``steps`` may hold
+    only the first steps of a longer walk (``n_steps`` in all, the planner adds the rest as the
+    walk goes); a window or a foot state of a tick whose steps are not planned yet is an error.
+
+    Whole-plan arrays (length ``n_samples``, sampled once when first read, for plots and tests;
+    they need every step): ``zmp_x``, ``zmp_y``, ``theta``, ``cos_theta``, ``sin_theta``,
+    ``center_x``, ``center_y``, ``phase``, ``step_of``, ``times``; the same as a window by
     :attr:`reference`.
     """
 
@@ -169,6 +177,7 @@ class WalkPlan:
         start: tuple[Footstep, Footstep],
         steps: Sequence[Step],
         command_clips: Sequence[CommandClip] = (),
+        n_steps: int | None = None,
     ):
         if not steps:
             raise ValueError("a walk plan needs at least one step")
@@ -178,60 +187,227 @@ class WalkPlan:
         self.start_stance = start
         self.steps: tuple[Step, ...] = tuple(steps)
         self.command_clips: tuple[CommandClip, ...] = tuple(command_clips)
-        last = self.steps[-1]
-        self.final_stance = (
-            (last.target, last.support)
-            if last.target.side == "left"
-            else (last.support, last.target)
-        )
-        self.n_samples = timing.n_samples(len(self.steps))
-        self._fill()
+        self.n_steps = len(self.steps) if n_steps is None else int(n_steps)
+        if self.n_steps < len(self.steps):
+            raise ValueError(f"n_steps = {self.n_steps} < the {len(self.steps)} steps planned")
+        self.n_samples = timing.n_samples(self.n_steps)
+        self._smooth = cfg.zmp_transition == "smooth"
+        self._buffer: tuple[int, int, dict[str, np.ndarray]] | None = None
+        self._whole: dict[str, np.ndarray] | None = None
         self._trajectories: dict[int, SwingTrajectory] = {}
+        self._stand1 = None
 
-    # ---------------------------------------------------------------- construction of arrays
-    def _fill(self) -> None:
-        cfg, n = self.cfg, self.n_samples
-        layout = sample_layout(self.timing, len(self.steps), cfg.zmp_transition == "smooth")
-        # per segment: start and end values of (zmp_x, zmp_y, center_x, center_y, theta)
-        left0, right0 = self.start_stance
+    # ---------------------------------------------------------------- the timeline, closed form
+    @property
+    def complete(self) -> bool:
+        """Every step of the walk is planned (the final stance is known)."""
+        return len(self.steps) == self.n_steps
+
+    @property
+    def final_stance(self) -> tuple[Footstep, Footstep]:
+        """(left, right) soles after the closing step (needs every step planned)."""
+        if not self.complete:
+            raise ValueError(
+                f"the final stance needs all {self.n_steps} steps; {len(self.steps)} are planned"
+            )
         last = self.steps[-1]
-        left1, right1 = self.final_stance
-        mid0 = _mid_pose(left0, right0)
-        mid1 = _mid_pose(left1, right1)
-        # keep the stance yaws continuous with the first and last supports' (unwrapped) yaws
-        first = self.steps[0].support
-        mid0 = (mid0[0], mid0[1], first.theta + wrap_angle(mid0[2] - first.theta))
-        mid1 = (mid1[0], mid1[1], last.support.theta + wrap_angle(mid1[2] - last.support.theta))
-        stand0 = (*_mid_zmp(left0, right0, cfg), *mid0)
-        stand1 = (*_mid_zmp(left1, right1, cfg), *mid1)
-        supports = [(*_zmp_point(st.support, cfg), st.support.x, st.support.y, st.support.theta)
-                    for st in self.steps]  # fmt: skip
-        begin = [stand0, stand0]
-        finish = [stand0, supports[0]]
-        for j, sup in enumerate(supports):
-            begin += [sup, sup]
-            finish += [sup, supports[j + 1] if j + 1 < len(supports) else stand1]
-        begin.append(stand1)
-        finish.append(stand1)
-        begin_arr = np.array(begin)[layout.segment]
-        finish_arr = np.array(finish)[layout.segment]
-        values = begin_arr + layout.weight[:, None] * (finish_arr - begin_arr)
+        return (last.target, last.support) if last.target.side == "left" else (
+            last.support, last.target)  # fmt: skip
+
+    def locate(self, k: int) -> tuple[int, int, int, float]:
+        """(segment, step in progress or next, step in single support or -1, blend weight) of
+        tick ``k`` (0 <= k < n_samples), from the timeline alone (:func:`sample_layout`'s
+        segments: stand, shift, per step single and double support, final stand)."""
+        tm, n = self.timing, self.n_steps
+        base = tm.initial_stand + tm.initial_shift
+        if k < tm.initial_stand:
+            return 0, 0, -1, 1.0
+        if k < base:
+            return 1, 0, -1, self._blend(k - tm.initial_stand, tm.initial_shift)
+        period = tm.single + tm.double
+        j = min((k - base) // period, n - 1)
+        local = k - base - j * period
+        if local < tm.single:
+            return 2 + 2 * j, j, j, 1.0
+        if j < n - 1:
+            return 3 + 2 * j, j + 1, -1, self._blend(local - tm.single, tm.double)
+        if local < tm.single + tm.final_shift:
+            return 3 + 2 * j, -1, -1, self._blend(local - tm.single, tm.final_shift)
+        return 2 + 2 * n, -1, -1, 1.0
+
+    def _blend(self, i: int, length: int) -> float:
+        w = (i + 1) / max(length, 1)
+        return w * w * (3.0 - 2.0 * w) if self._smooth else w
+
+    def phase_at(self, k: int) -> Phase:
+        """Contact phase of tick ``k``."""
+        j = self.locate(self.check_tick(k))[2]
+        if j < 0:
+            return Phase.DOUBLE
+        side = self._step(j).support.side
+        return Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT
+
+    def step_index_at(self, k: int) -> int:
+        """The step in progress at tick ``k`` (in double support the next one; -1: none left)."""
+        return self.locate(self.check_tick(k))[1]
+
+    def double_support_run(self, k: int) -> tuple[int, int] | None:
+        """(first, last) tick of the double support tick ``k`` is in, as one run of double-
+        support ticks (the start's stand and shift together, the final shift and stand
+        together); ``None`` in single support."""
+        seg = self.locate(self.check_tick(k))[0]
+        tm, n = self.timing, self.n_steps
+        if seg <= 1:
+            return 0, tm.initial_stand + tm.initial_shift - 1
+        j, double = divmod(seg - 2, 2)
+        if not double and seg != 2 + 2 * n:
+            return None
+        if seg == 2 + 2 * n or j == n - 1:
+            return tm.ss_begin(n - 1) + tm.single, self.n_samples - 1
+        return tm.ss_begin(j) + tm.single, tm.ss_begin(j + 1) - 1
+
+    def first_step_after(self, k: int) -> int:
+        """The first step whose single support begins after tick ``k`` (``n_steps``: none)."""
+        tm = self.timing
+        base = tm.initial_stand + tm.initial_shift
+        if k < base:
+            return 0
+        return min((k - base) // (tm.single + tm.double) + 1, self.n_steps)
+
+    def _step(self, j: int) -> Step:
+        if j >= len(self.steps):
+            raise ValueError(
+                f"step {j} is not planned yet ({len(self.steps)} of {self.n_steps} steps are): "
+                "the planner's horizon is shorter than the window asked for"
+            )
+        return self.steps[j]
+
+    # ---------------------------------------------------------------- sampling
+    def _ends(self, segment: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(begin, end) values (zmp_x, zmp_y, center_x, center_y, theta) of a segment."""
+        n = self.n_steps
+        if segment <= 1:
+            stand0 = self._stand0()
+            return stand0, (stand0 if segment == 0 else self._support_values(0))
+        if segment == 2 + 2 * n:
+            stand1 = self._final_values()
+            return stand1, stand1
+        j, double = divmod(segment - 2, 2)
+        begin = self._support_values(j)
+        if not double:
+            return begin, begin
+        return begin, (self._support_values(j + 1) if j + 1 < n else self._final_values())
+
+    def _support_values(self, j: int) -> tuple[float, ...]:
+        sup = self._step(j).support
+        return (*_zmp_point(sup, self.cfg), sup.x, sup.y, sup.theta)
+
+    def _stand0(self) -> tuple[float, ...]:
+        left0, right0 = self.start_stance
+        mid = _mid_pose(left0, right0)
+        first = self._step(0).support  # the stance yaw continuous with the first support's
+        return (*_mid_zmp(left0, right0, self.cfg), mid[0], mid[1],
+                first.theta + wrap_angle(mid[2] - first.theta))  # fmt: skip
+
+    def _final_values(self) -> tuple[float, ...]:
+        if self._stand1 is None:
+            left1, right1 = self.final_stance
+            last = self.steps[-1].support
+            mid = _mid_pose(left1, right1)
+            self._stand1 = (*_mid_zmp(left1, right1, self.cfg), mid[0], mid[1],
+                            last.theta + wrap_angle(mid[2] - last.theta))  # fmt: skip
+        return self._stand1
+
+    def _sample(self, k0: int, k1: int) -> dict[str, np.ndarray]:
+        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan), segment by segment."""
+        segments, weights, steps_of, supports = [], [], [], []
+        k = k0
+        while k < k1:
+            seg, step_of, support, _ = self.locate(k)
+            end = self._segment_end(seg)
+            stop = min(end, k1)
+            idx = np.arange(k, stop)
+            segments.append(np.full(stop - k, seg))
+            steps_of.append(np.full(stop - k, step_of, dtype=np.int32))
+            supports.append(np.full(stop - k, support))
+            weights.append(self._weights(seg, idx))
+            k = stop
+        seg = np.concatenate(segments)
+        weight = np.concatenate(weights)
+        table = {s: self._ends(int(s)) for s in np.unique(seg)}
+        begin = np.array([table[s][0] for s in seg.tolist()])
+        finish = np.array([table[s][1] for s in seg.tolist()])
+        values = begin + weight[:, None] * (finish - begin)
+        support = np.concatenate(supports)
+        codes = np.full(seg.shape, int(Phase.DOUBLE), dtype=np.int8)
+        for j in np.unique(support[support >= 0]).tolist():
+            side = self._step(j).support.side
+            codes[support == j] = Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT
         th = values[:, 4]
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": phase_codes(layout, self.steps),
+            "phase": codes,
         }  # fmt: skip
+        out = {}
         for name, arr in arrays.items():
-            if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+            if not np.all(np.isfinite(arr)):
                 raise ValueError(f"walk plan: non-finite {name} (check the command and start)")
             arr = np.ascontiguousarray(arr)
             arr.flags.writeable = False
-            setattr(self, name, arr)
-        self.step_of = layout.step_of
-        self.times = layout.times
-        self._tail = {name: getattr(self, name)[-1] for name in arrays}
-        self._names = tuple(arrays)
+            out[name] = arr
+        step_of = np.concatenate(steps_of)
+        step_of.flags.writeable = False
+        out["step_of"] = step_of
+        return out
+
+    def _segment_end(self, segment: int) -> int:
+        """The first tick after ``segment``."""
+        tm, n = self.timing, self.n_steps
+        if segment == 0:
+            return tm.initial_stand
+        if segment == 1:
+            return tm.initial_stand + tm.initial_shift
+        if segment == 2 + 2 * n:
+            return self.n_samples
+        j, double = divmod(segment - 2, 2)
+        begin = tm.ss_begin(j)
+        if not double:
+            return begin + tm.single
+        return begin + tm.single + (tm.double if j + 1 < n else tm.final_shift)
+
+    def _weights(self, segment: int, ticks: np.ndarray) -> np.ndarray:
+        tm, n = self.timing, self.n_steps
+        if segment == 1:
+            start, length = tm.initial_stand, tm.initial_shift
+        elif segment >= 3 and segment % 2 == 1 and segment < 2 + 2 * n:
+            j = (segment - 3) // 2
+            start = tm.ss_begin(j) + tm.single
+            length = tm.double if j + 1 < n else tm.final_shift
+        else:
+            return np.ones(ticks.shape)
+        w = (ticks - start + 1) / max(length, 1)
+        return w * w * (3.0 - 2.0 * w) if self._smooth else w
+
+    _NAMES = ("zmp_x", "zmp_y", "theta", "cos_theta", "sin_theta", "center_x", "center_y",
+              "phase")  # fmt: skip
+
+    def _whole_plan(self) -> dict[str, np.ndarray]:
+        if self._whole is None:
+            if not self.complete:
+                raise ValueError(
+                    f"the whole plan needs all {self.n_steps} steps; {len(self.steps)} are planned"
+                )
+            self._whole = self._sample(0, self.n_samples)
+            times = np.arange(self.n_samples) * self.ts
+            times.flags.writeable = False
+            self._whole["times"] = times
+        return self._whole
+
+    def __getattr__(self, name: str):
+        if name in WalkPlan._NAMES or name in ("step_of", "times"):
+            return self._whole_plan()[name]
+        raise AttributeError(f"'WalkPlan' object has no attribute {name!r}")
 
     # ---------------------------------------------------------------- queries
     @property
@@ -266,51 +442,73 @@ class WalkPlan:
         Past the plan's end the window repeats the final stance if ``extend`` (the tail of the
         horizon at the end of a walk); with ``extend=False`` a window reaching past the end is a
         ``ValueError``. A start ``k`` outside the plan is always a ``ValueError``.
+
+        The samples come from a buffer of the plan sampled from ``k`` to one step period beyond
+        the window (:meth:`_sample`), computed when a window leaves it: about once a step.
         """
         k = self.check_tick(k)
         if isinstance(length, bool) or not isinstance(length, (int, np.integer)) or length < 1:
             raise ValueError(f"length must be an integer >= 1, got {length!r}")
         end = k + int(length)
-        fields = {}
-        if end <= self.n_samples:
-            for name in self._names:
-                fields[name] = getattr(self, name)[k:end]
-        else:
-            if not extend:
-                raise ValueError(
-                    f"horizon k + length = {end} is longer than the plan ({self.n_samples} "
-                    "samples); pass extend=True to repeat the final stance"
-                )
+        if end > self.n_samples and not extend:
+            raise ValueError(
+                f"horizon k + length = {end} is longer than the plan ({self.n_samples} "
+                "samples); pass extend=True to repeat the final stance"
+            )
+        inside = min(end, self.n_samples)
+        buf = self._buffer
+        if buf is None or k < buf[0] or inside > buf[1]:
+            if self._whole is not None:
+                buf = (0, self.n_samples, self._whole)
+            else:
+                tm = self.timing
+                upto = min(self.n_samples, max(inside, k + int(length) + tm.single + tm.double))
+                upto = self._plannable(inside, upto)
+                buf = (k, upto, self._sample(k, upto))
+            self._buffer = buf
+        b0, arrays = buf[0], buf[2]
+        fields = {name: arrays[name][k - b0 : inside - b0] for name in WalkPlan._NAMES}
+        if end > self.n_samples:
+            tail = self._final_values()
             pad = end - self.n_samples
-            for name in self._names:
-                arr = np.concatenate(
-                    (
-                        getattr(self, name)[k:],
-                        np.full(pad, self._tail[name], dtype=getattr(self, name).dtype),
-                    )
-                )
+            last = {"zmp_x": tail[0], "zmp_y": tail[1], "center_x": tail[2],
+                    "center_y": tail[3], "theta": tail[4], "cos_theta": math.cos(tail[4]),
+                    "sin_theta": math.sin(tail[4]), "phase": int(Phase.DOUBLE)}  # fmt: skip
+            for name in WalkPlan._NAMES:
+                arr = np.concatenate((fields[name], np.full(pad, last[name],
+                                                            dtype=fields[name].dtype)))
                 arr.flags.writeable = False
                 fields[name] = arr
         return ReferenceWindow(
             k0=k, sole_length=self.cfg.sole_length, sole_width=self.cfg.sole_width, **fields
         )
 
+    def _plannable(self, needed: int, upto: int) -> int:
+        """``upto`` cut back to the ticks the planned steps can sample (at least ``needed``)."""
+        if self.complete:
+            return upto
+        # a double support after step j needs step j + 1's support: sample up to its swing
+        last = len(self.steps) - 1
+        limit = self.timing.ss_begin(last) + self.timing.single
+        return max(needed, min(upto, limit))
+
     def shifted(self, j: int, dx: float, dy: float) -> WalkPlan:
         """This plan with step ``j``'s landing pose and every later footstep moved by (dx, dy).
 
         The reference moves with them: not before step ``j`` lands, by the blend weight in the
         double support that follows, fully afterwards. Not for the last step (whose landing
-        moves only half the final stance).
+        moves only half the final stance). Costs the planned steps after ``j``.
         """
-        if not 0 <= j < len(self.steps) - 1:
-            raise ValueError(f"j must be a step index in [0, {len(self.steps) - 1}), got {j!r}")
+        if not 0 <= j < self.n_steps - 1 or j >= len(self.steps):
+            raise ValueError(f"j must be a planned step index in [0, {self.n_steps - 1}), "
+                             f"got {j!r}")  # fmt: skip
 
         dx, dy = float(dx), float(dy)
         if not (math.isfinite(dx) and math.isfinite(dy)):
             raise ValueError(f"shift must be finite, got ({dx!r}, {dy!r})")
 
         def move(f: Footstep) -> Footstep:
-            return Footstep._unchecked(f.x + dx, f.y + dy, f.theta, f.side)
+            return Footstep.trusted(f.x + dx, f.y + dy, f.theta, f.side)
 
         steps = list(self.steps[:j])
         for st in self.steps[j:]:
@@ -320,33 +518,16 @@ class WalkPlan:
                 st.start if st.index <= j + 1 else move(st.start),
                 move(st.target), st.command, st.ss_begin, st.ss_end, st.clipped,
             ))  # fmt: skip
-        out = object.__new__(WalkPlan)
-        out.__dict__.update(self.__dict__)
-        out.steps = tuple(steps)
-        last = out.steps[-1]
-        out.final_stance = (
-            (last.target, last.support)
-            if last.target.side == "left"
-            else (last.support, last.target)
-        )
-        layout = sample_layout(self.timing, len(steps), self.cfg.zmp_transition == "smooth")
-        seg = 3 + 2 * j  # the double support after step j
-        ramp = np.where(
-            layout.segment > seg, 1.0, np.where(layout.segment == seg, layout.weight, 0.0)
-        )
-        for name, delta in (("zmp_x", dx), ("zmp_y", dy), ("center_x", dx), ("center_y", dy)):
-            arr = getattr(self, name) + delta * ramp
-            arr.flags.writeable = False
-            setattr(out, name, arr)
-        out._tail = {name: getattr(out, name)[-1] for name in self._names}
-        out._trajectories = {i: t for i, t in self._trajectories.items() if i < j}
+        out = WalkPlan(self.cfg, self.timing, self.start_stance, steps, self.command_clips,
+                       self.n_steps)  # fmt: skip
+        out._trajectories = {i: t for i, t in self._trajectories.items() if j - 2 <= i < j}
         return out
 
     def trajectory(self, step_index: int) -> SwingTrajectory:
         """Swing trajectory of a step with the configured method and height (built once)."""
         traj = self._trajectories.get(step_index)
         if traj is None:
-            st = self.steps[step_index]
+            st = self._step(step_index)
             traj = SwingTrajectory(
                 st.start.matrix(), st.target.matrix(), self.cfg.swing_trajectory,
                 self.cfg.swing_height,
@@ -357,18 +538,19 @@ class WalkPlan:
     def foot_state(self, k: int) -> FootState:
         """Contact state at tick ``k`` (see :class:`FootState`)."""
         k = self.check_tick(k)
-        j = int(self.step_of[k])
-        code = Phase(int(self.phase[k]))
+        _, j, support, _ = self.locate(k)
         if j < 0:
             left, right = self.final_stance
-            return FootState(k, code, left, right, None, None, None, None, None, None, None)
-        st = self.steps[j]
-        if code == Phase.DOUBLE:  # before step j: its support and swing-start feet are down
-            feet = {st.support.side: st.support, st.swing_side: st.start}
-            return FootState(
-                k, code, feet["left"], feet["right"], None, None, None, None, None, None, j
-            )
+            return FootState(k, Phase.DOUBLE, left, right, None, None, None, None, None, None,
+                             None)  # fmt: skip
+        st = self._step(j)
         feet = {st.support.side: st.support, st.swing_side: st.start}
+        if support < 0:  # before step j: its support and swing-start feet are down
+            return FootState(
+                k, Phase.DOUBLE, feet["left"], feet["right"], None, None, None, None, None, None,
+                j,
+            )  # fmt: skip
+        code = Phase.LEFT_SUPPORT if st.support.side == "left" else Phase.RIGHT_SUPPORT
         s = (k - st.ss_begin) / (st.ss_end - st.ss_begin)
         return FootState(
             k, code, feet["left"], feet["right"], st.support, st.swing_side, st.start,
@@ -440,10 +622,11 @@ def build_steps(
     commands: Sequence[tuple[float, float, float]],
     corrections: dict[int, tuple[float, float, float]],
     kept: Sequence[Step] = (),
+    until: int | None = None,
 ) -> list[Step]:
     """The steps of a walk (pure function): ``commands[j]`` per step, ``corrections[j] =
-    (ex, ey, kp)`` the step correction of step ``j`` (eq. 36); steps ``len(kept) ..`` are planned
-    from the state the ``kept`` steps leave."""
+    (ex, ey, kp)`` the step correction of step ``j`` (eq. 36); steps ``len(kept) .. until - 1``
+    (default: to the last command) are planned from the state the ``kept`` steps leave."""
     steps = list(kept)
     if steps:
         feet = {steps[-1].target.side: steps[-1].target, steps[-1].support.side: steps[-1].support}
@@ -451,7 +634,7 @@ def build_steps(
     else:
         feet = {"left": start[0], "right": start[1]}
         swing = _first_swing_side(commands[0])
-    for j in range(len(steps), len(commands)):
+    for j in range(len(steps), len(commands) if until is None else min(until, len(commands))):
         support = feet[other_side(swing)]
         target, reasons = next_footstep(support, commands[j], cfg)
         if j in corrections:
@@ -489,6 +672,12 @@ class FootstepPlanner:
     ``set_command`` replans every step whose single support has not begun; ``correct_step``
     applies the adaptive step correction (eq. 36) to the step in swing. ``plan`` is the current
     :class:`WalkPlan`; ``window`` and ``foot_state`` delegate to it.
+
+    ``horizon_ticks``: plan the steps only as far as ``horizon_ticks`` beyond the latest tick
+    the planner was told of (:meth:`advance`, called every tick by the walk engine), and add
+    steps as the walk goes (the rolling plan, ``docs/design/tick.md``); every change then costs
+    the steps within that horizon, not the walk's. ``None`` (the default) plans every step at
+    once.
     """
 
     def __init__(
@@ -498,11 +687,18 @@ class FootstepPlanner:
         command: Sequence[float] = (0.0, 0.0, 0.0),
         ts: float = 0.01,
         start: tuple[Footstep, Footstep] | None = None,
+        horizon_ticks: int | None = None,
     ):
         self.cfg = GaitConfig() if cfg is None else cfg
         if not isinstance(self.cfg, GaitConfig):
             raise ValueError(f"cfg must be a GaitConfig, got {type(cfg).__name__}")
         self.n_steps = _check_n_steps(n_steps)
+        if horizon_ticks is not None and (
+            isinstance(horizon_ticks, bool) or not isinstance(horizon_ticks, (int, np.integer))
+            or horizon_ticks < 1
+        ):  # fmt: skip
+            raise ValueError(f"horizon_ticks must be None or an integer >= 1, got {horizon_ticks!r}")
+        self.horizon_ticks = None if horizon_ticks is None else int(horizon_ticks)
         self.timing = PhaseTiming.from_config(self.cfg, ts)
         self.start = _check_stance(start) or standing_stance(cfg=self.cfg)
         if len(command) != 3:
@@ -511,15 +707,53 @@ class FootstepPlanner:
         self._clips = [clip]
         self.stop_ramp_steps = self.cfg.stop_ramp_steps  # 0 once the walk is open-ended
         self.per_step = False  # True once per-step commands were given (set_step_commands)
+        self._k = 0  # the latest tick the planner was told of
         walking = start_ramp([clip.applied] * (self.n_steps - 1), self.cfg.start_ramp_steps)
         self._commands = stop_ramp(walking, self.stop_ramp_steps) + [(0.0, 0.0, 0.0)]
         self._corrections: dict[int, tuple[float, float, float]] = {}
-        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {})
-        self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands, {},
+                                  until=self.planned_steps(0))  # fmt: skip
+        self._plan = self._sampled(self._steps)
 
     @property
     def plan(self) -> WalkPlan:
         return self._plan
+
+    @property
+    def steps(self) -> tuple[Step, ...]:
+        """The steps planned so far (all of them without a horizon)."""
+        return tuple(self._steps)
+
+    @property
+    def commands(self) -> tuple[tuple[float, float, float], ...]:
+        """The command of every step of the walk (after clipping and ramps)."""
+        return tuple(self._commands)
+
+    def _sampled(self, steps: Sequence[Step]) -> WalkPlan:
+        return WalkPlan(self.cfg, self.timing, self.start, steps, self._clips, self.n_steps)
+
+    def planned_steps(self, k: int) -> int:
+        """How many steps the plan holds at tick ``k``: every step without a horizon, else
+        those whose single support begins by ``k + horizon_ticks`` and one more (a window
+        through a double support needs the next support)."""
+        if self.horizon_ticks is None:
+            return self.n_steps
+        return min(self.first_unstarted(k + self.horizon_ticks) + 1, self.n_steps)
+
+    def advance(self, k: int) -> bool:
+        """Tell the planner the walk is at tick ``k``: the steps that came within the horizon
+        are planned (a few Step objects, about once a step). Returns whether the plan grew."""
+        self._k = max(self._k, int(k))
+        until = self.planned_steps(self._k)
+        if until <= len(self._steps):
+            return False
+        self._grow(until)
+        return True
+
+    def _grow(self, until: int) -> None:
+        self._steps = build_steps(self.cfg, self.timing, self.start, self._commands,
+                                  self._corrections, self._steps, until)  # fmt: skip
+        self._plan = self._sampled(self._steps)
 
     def _replan(self, first: int) -> None:
         self._steps = build_steps(
@@ -529,16 +763,20 @@ class FootstepPlanner:
             self._commands,
             self._corrections,
             self._steps[:first],
+            max(first, self.planned_steps(self._k)),
         )
-        self._plan = WalkPlan(self.cfg, self.timing, self.start, self._steps, self._clips)
+        self._plan = self._sampled(self._steps)
 
-    def _first_unstarted(self, k: int) -> int:
+    def first_unstarted(self, k: int) -> int:
+        """The first step whose single support has not begun at tick ``k`` (``n_steps``: none),
+        from the timeline alone."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
             raise ValueError(f"k must be an integer tick >= 0, got {k!r}")
-        for st in self._steps:
-            if st.ss_begin > k:
-                return st.index
-        return len(self._steps)
+        tm = self.timing
+        base = tm.initial_stand + tm.initial_shift
+        if k < base:
+            return 0
+        return min((int(k) - base) // (tm.single + tm.double) + 1, self.n_steps)
 
     def set_command(self, vx: float, vy: float, wz: float, k: int = 0) -> CommandClip:
         """New walk command from tick ``k`` on: replans the steps not yet started at ``k``.
@@ -547,7 +785,8 @@ class FootstepPlanner:
         stays last; a command arriving after it has begun changes nothing.
         """
         clip = clip_command(vx, vy, wz, self.cfg)
-        first = self._first_unstarted(k)
+        first = self.first_unstarted(k)
+        self._k = max(self._k, int(k))
         self._clips.append(clip)
         n_walking = self.n_steps - 1
         for j in range(first, n_walking):
@@ -570,9 +809,9 @@ class FootstepPlanner:
         kp = self.cfg.step_correction_gain if kp is None else kp
         plan = self._plan
         k = plan.check_tick(k)
-        if plan.phase[k] == Phase.DOUBLE:
+        _, j, support, _ = plan.locate(k)
+        if support < 0:  # double support: no foot swings
             return None
-        j = int(plan.step_of[k])
         if len(zmp_error_xy) != 2:
             raise ValueError(f"zmp_error_xy must hold 2 values (x, y), got {len(zmp_error_xy)}")
         ex, ey = zmp_error_xy
@@ -581,7 +820,7 @@ class FootstepPlanner:
         corrected = correct_step(nominal, (ex, ey), kp, support, self.cfg)
         self._corrections[j] = (float(ex), float(ey), float(kp))
         current = self._steps[j].target
-        if corrected.theta != current.theta or j == len(self._steps) - 1:
+        if corrected.theta != current.theta or j == self.n_steps - 1:
             self._replan(j)
         else:
             self._plan = self._plan.shifted(j, corrected.x - current.x, corrected.y - current.y)
