@@ -22,7 +22,8 @@ from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
 from zmpwalk.sim.health import SimulationUnstable
 
-COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "figures", "bench", "config")
+COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "figures", "view", "bench",
+            "config")
 
 EXIT_CODES = {
     0: "done (also after a fall, unless --fail-on-fall)",
