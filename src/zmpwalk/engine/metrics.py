@@ -51,7 +51,9 @@ before the fall time, all rows if the robot did not fall):
   (present when the log has ``bias_true_x/y``). The estimate also absorbs whatever the
   cart-table model gets wrong about the robot's ZMP, so a walk's ``bias_error_m`` is not the
   estimator's error alone (docs/estimation.md).
-- ``controller_step_us`` / ``engine_tick_us`` {median, p99}: wall time of the controller step and
+- ``engine_tick_us`` {median, p99, p999, max} and ``deadline_misses`` (ticks whose engine work took
+  longer than the control period ``ts``);
+- ``controller_step_us`` {median, p99} / ``engine_tick_us``: wall time of the controller step and
   of the whole engine tick (without the physics) [microseconds], over all rows.
 - ``realtime_factor``: simulated time / wall time of the run loop (physics, engine, logging).
 
@@ -356,6 +358,18 @@ def percentiles(values) -> dict:
     return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
 
 
+def tick_statistics(values) -> dict:
+    """``{"median", "p99", "p999", "max"}`` of the finite values (None each if there are none):
+    the distribution of a per-tick duration, its tail included."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return {"median": None, "p99": None, "p999": None, "max": None}
+    median, p99, p999 = np.percentile(v, (50, 99, 99.9))
+    return {"median": float(median), "p99": float(p99), "p999": float(p999),
+            "max": float(v.max())}  # fmt: skip
+
+
 def _xy(pair) -> dict:
     return {"x": None, "y": None} if pair is None else {"x": pair[0], "y": pair[1]}
 
@@ -445,7 +459,8 @@ def summarize_walk(
         "bias_injected_m": _xy(injected),
         "bias_error_m": bias_error,
         "controller_step_us": percentiles(col(COL.controller_us)),
-        "engine_tick_us": percentiles(col(COL.tick_us)),
+        "engine_tick_us": tick_statistics(col(COL.tick_us)),
+        "deadline_misses": int(np.sum(col(COL.tick_us) > ts * 1e6)),
         "ik_clipped_ticks": int(np.nansum(col(COL.ik_clipped))) if COL.ik_clipped in log else None,
         "stiffness_estimate": (
             _last_finite(col(COL.stiffness_est)) if COL.stiffness_est in log else None

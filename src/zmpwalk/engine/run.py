@@ -53,7 +53,9 @@ from zmpwalk.engine.harness import (
     warn,
     write_json_atomic,
 )
-from zmpwalk.engine.record import LOG_COLUMNS, TEXT_COLUMNS, TickRecord
+from zmpwalk.engine.record import LOG_COLUMNS
+from zmpwalk.engine.logcolumns import read_columns
+from zmpwalk.engine.pauses import CollectorOutsideTicks
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.geometry import mean_angle, yaw_of
@@ -86,15 +88,6 @@ def _heading(truth) -> float:
     return mean_angle(yaw_of(truth.foot_rot_left), yaw_of(truth.foot_rot_right))
 
 
-def _columns(records: list[TickRecord]) -> dict[str, np.ndarray]:
-    """The logged records as numeric arrays per column (text columns left out)."""
-    return {
-        name: np.array([getattr(r, name) for r in records], dtype=float)
-        for name in RUN_LOG_COLUMNS
-        if name not in TEXT_COLUMNS
-    }
-
-
 def _check_arguments(cfg, pushes, out: Path) -> tuple[Push, ...]:
     if not isinstance(cfg, Config):
         raise ValueError(f"cfg must be a zmpwalk.config.Config, got {type(cfg).__name__}")
@@ -117,7 +110,8 @@ class _Walk:
     stream: TextIO
     engine: object = None
     robot: object = None
-    records: list[TickRecord] = dataclasses.field(default_factory=list)
+    rows: int = 0  # ticks logged (the log and the metrics count the same ticks)
+    overrun_warned: bool = False
     error: BaseException | None = None
     heading: float = 0.0
     wall: float = 0.0
@@ -249,7 +243,7 @@ def run_walk(
         name = result.get("interrupted_by") or type(run.error).__name__
         warn(
             stream,
-            f"walk ended by {name} after {len(run.records)} ticks "
+            f"walk ended by {name} after {run.rows} ticks "
             f"({result['outcome']}); log, metrics and plots so far are in {out}/",
         )
         raise run.error
@@ -263,12 +257,13 @@ def _drive(run: _Walk, progress: bool) -> None:
     support = walk_metrics.SupportCheck(cfg.gait.sole_length, cfg.gait.sole_width)
     fall_stop = cfg.engine.fall_stop
     max_ticks = round(cfg.engine.max_duration_s / cfg.model.ts)
+    period_us = cfg.model.ts * 1e6
     bar = ProgressBar(
         min(engine.plan.n_samples, max_ticks + 400), f"walk {cfg.engine.controller}", run.stream,
         enabled=progress,
     )  # fmt: skip
     try:
-        with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log:
+        with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log, CollectorOutsideTicks() as gc:
             while not engine.finished:
                 if run.commands is not None or engine.k >= max_ticks:
                     _steer(engine, run.commands, engine.k >= max_ticks, run.stream)
@@ -280,8 +275,14 @@ def _drive(run: _Walk, progress: bool) -> None:
                     record.t_truth, record.torso_tilt = record.t + cfg.model.ts, robot.torso_tilt()
                 with signals_deferred():  # the log and the metrics count the same ticks
                     log.append(record)
-                    run.records.append(record)
+                    run.rows = log.rows
+                if record.tick_us > period_us and not run.overrun_warned:
+                    run.overrun_warned = True
+                    warn(run.stream, f"tick at t = {record.t:.2f} s took {record.tick_us / 1e3:.1f}"
+                         f" ms, more than the {period_us / 1e3:g} ms control period (counted in "
+                         "metrics.json deadline_misses; warned once)")
                 run.video.capture(robot)
+                gc.between_ticks()
                 if (robot.fallen and fall_stop) or robot.stop_reason:
                     break
                 bar.update(engine.k, f"t {record.t:5.2f} s  step {record.step}")
@@ -315,11 +316,12 @@ def _finish(run: _Walk) -> dict:
     cfg, robot = run.cfg, run.robot
     fell = robot is not None and robot.fallen
     plan = _plan(run)
-    columns = _columns(run.records)
+    columns = read_columns(run.out / FILES["log"], run.rows)
+    timing = plan.timing
     result = walk_metrics.summarize_walk(
         columns,
-        ss_begin=[s.ss_begin for s in plan.steps],
-        ss_end=[s.ss_end for s in plan.steps],
+        ss_begin=[timing.ss_begin(j) for j in range(plan.n_steps)],
+        ss_end=[timing.ss_begin(j) + timing.single for j in range(plan.n_steps)],
         ts=cfg.model.ts,
         fall_time=robot.fall_time if fell else None,
         wall_time_s=run.wall,
@@ -327,12 +329,12 @@ def _finish(run: _Walk) -> dict:
     )
     if run.engine is not None:
         result.update(_poses(run.engine, columns, run.start_frame))
-    result.update(_context(run, plan))
+    result.update(_context(run, plan, columns))
     if robot is not None:
         result.update(_backend_context(run.backend, robot, columns))
     _mark(result, run)
     write_json_atomic(run.out / FILES["metrics"], result)
-    if run.records and run.plots:
+    if columns.rows and run.plots:
         try:
             _plots(run, columns, result)
         except KeyboardInterrupt as exc:
@@ -400,14 +402,13 @@ def _backend_context(backend, robot, columns: dict) -> dict:
     return out
 
 
-def _context(run: _Walk, plan) -> dict:
+def _context(run: _Walk, plan, columns) -> dict:
     """What ran (command, pushes, controller statistics, files, configuration)."""
-    cfg, engine, rows = run.cfg, run.engine, run.records
+    cfg, engine = run.cfg, run.engine
     applied = next((c.applied for c in plan.command_clips), None)
     controller = getattr(engine, "controller", None)
     stats = getattr(getattr(controller, "controller", None), "stats", None)
     qp = dataclasses.asdict(stats) if dataclasses.is_dataclass(stats) else None
-    statuses = [r.qp_status for r in rows]
     clips = [c.message() for c in plan.command_clips if c.clipped]
     return {
         "controller": cfg.engine.controller,
@@ -422,8 +423,8 @@ def _context(run: _Walk, plan) -> dict:
         "planned_duration_s": plan.n_samples * cfg.model.ts,
         "pushes": [push_record(p) for p in run.pushes],
         "qp": qp,
-        "qp_status_counts": {s: statuses.count(s) for s in sorted(set(statuses)) if s} or None,
-        "log_rows": len(rows),
+        "qp_status_counts": columns.qp_status_counts or None,
+        "log_rows": columns.rows,
         "out_dir": str(run.out),
         "files": _files(run.out),
         "config": config_to_mapping(cfg),
