@@ -22,7 +22,7 @@ from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
 from zmpwalk.sim.health import SimulationUnstable
 
-COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "figures", "view", "bench",
+COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "tune", "figures", "view", "bench",
             "config")
 
 EXIT_CODES = {
