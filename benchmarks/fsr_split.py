@@ -19,7 +19,7 @@ import timeit
 
 import numpy as np
 
-from zmpwalk.sim.mujoco.config import SensorConfig
+from zmpwalk.config.sim import SensorConfig
 from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,

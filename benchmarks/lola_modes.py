@@ -6,7 +6,7 @@ For each mode and seed: start ``zmpwalk lola-sim --seed S [--lockstep] --clients
 ground truth on that side: fall detected by the backend, steps, estimated-ZMP tracking, missed
 frames) and the server's statistics (its ground truth: did the simulated robot fall; frames
 without a reply in time). Writes ``benchmarks/lola_modes.json`` and Markdown tables on stdout
-(docs/real-nao.md). About 2 minutes (the real-time runs take their simulated time)::
+(docs/guide/real-nao.md). About 2 minutes (the real-time runs take their simulated time)::
 
     .venv/bin/python benchmarks/lola_modes.py [--seeds 0 1 2] [--steps 30] [--speed 0.21]
 """
@@ -67,16 +67,17 @@ def _walk(mode: str, seed: int, steps: int, speed: float, root: Path) -> dict:
 def layer_cost(n: int = 2000) -> dict:
     """Median / p99 [us] of decode + SensorFrame + encode on a realistic frame (lola-sim's)."""
     from zmpwalk.config import Config
-    from zmpwalk.engine.period import NAO_V6_PERIOD, retime
+    from zmpwalk.config.lola import PERIOD
+    from zmpwalk.engine.period import retime
     from zmpwalk.lola.frames import FrameBuilder
     from zmpwalk.lola.protocol import decode_sensors, encode_actuators, encode_sensors
-    from zmpwalk.lola.server import LolaSimServer
+    from zmpwalk.sim.lola_server import LolaSimServer
 
     with tempfile.TemporaryDirectory() as tmp:
-        server = LolaSimServer(retime(Config(), NAO_V6_PERIOD), str(Path(tmp) / "s"))
+        server = LolaSimServer(retime(Config(), PERIOD), str(Path(tmp) / "s"))
         data = encode_sensors(server.sensor_frame())
         server.robot.close()
-    builder = FrameBuilder(NAO_V6_PERIOD)
+    builder = FrameBuilder(PERIOD)
     times = []
     for _ in range(n):
         t0 = time.perf_counter()

@@ -19,9 +19,8 @@ Markdown table of the walks survived per cell, default configuration (realistic 
         [--impulse 2.2] [--sagittal-impulse 2.5] [--config F.toml] [--seed 1]
         [--out benchmarks/push_steps.json]
 
-About 5 s per walk on 2 cores (the full default set: 180 walks, ~15 min).
-``configs/sixth-round-pushes.toml`` is the default before the inward ZMP reference (issue 12,
-seventh round) for the comparison in docs/walking.md.
+About 5 s per walk on 2 cores (the default set: 96 walks, ~8 min); results in
+docs/design/balance.md.
 """
 
 from __future__ import annotations
@@ -35,7 +34,7 @@ from pathlib import Path
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping, load_config
 from zmpwalk.engine.run import run_walk
 from zmpwalk.gait.plan import FootstepPlanner
-from zmpwalk.sim.mujoco.disturbances import Push
+from zmpwalk.nao.disturbances import Push
 
 DURATION = 0.1
 WAYS = ("towards", "away", "forward", "backward")

@@ -3,7 +3,7 @@
 For each controller, direction (forward, backward, left, right) and phase of the pushed step
 (start of single support, middle of single support, the double support after it) the walk
 (default configuration, realistic sensors, seed 0 unless ``--seed``, 10 steps) is pushed once
-with the target impulse of issue 12 (2.5 N s forward/backward, 2.2 N s sideways); if it
+with the target impulse (2.5 N s forward/backward, 2.2 N s sideways); if it
 survives, once more with ``--step`` more, otherwise with ``--step`` less. Writes
 ``benchmarks/pushes.json`` and a Markdown table of the largest impulse survived (``<x`` = fell
 at every impulse tried, the smallest being ``x``). About 1 minute per controller and direction
@@ -28,10 +28,10 @@ from pathlib import Path
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping, load_config
 from zmpwalk.engine.run import run_walk
 from zmpwalk.gait.plan import FootstepPlanner
-from zmpwalk.sim.mujoco.disturbances import Push
+from zmpwalk.nao.disturbances import Push
 
 DIRECTIONS = {"forward": (1, 0), "backward": (-1, 0), "left": (0, 1), "right": (0, -1)}
-TARGET = {"forward": 2.5, "backward": 2.5, "left": 2.2, "right": 2.2}  # N s (issue 12)
+TARGET = {"forward": 2.5, "backward": 2.5, "left": 2.2, "right": 2.2}  # N s
 PUSHED_STEP = 4  # the fifth step: the walk is in its stride
 DURATION = 0.1
 

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from zmpwalk.backends import SimBackend
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
-from zmpwalk.engine.backends import SimBackend
 from zmpwalk.engine.metrics import reference_at
 from zmpwalk.engine.record import COL
 from zmpwalk.engine.run import run_walk

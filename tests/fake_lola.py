@@ -1,10 +1,12 @@
 """A fake LoLA robot for the tests: a Unix-socket server written from the protocol notes
-(``docs/lola-protocol.md``) with plain ``msgpack``, independent of
+(``docs/reference/lola-protocol.md``) with plain ``msgpack``, independent of
 ``zmpwalk.lola`` (no import from it) and of ``zmpwalk lola-sim``.
 
 Its "servos" are perfect: the measured Position is the last commanded one (LoLA's 25 joints);
 FSRs carry ``weight_kg`` spread over the 8 cells; the torso is upright unless ``angles`` says
 otherwise. Hooks let a test change a frame (``on_frame(n, frame_dict)``) and stop answering.
+A test waits for what the server saw with :meth:`FakeLola.wait_for` (woken at every frame sent
+and every reply received, bounded by a timeout), never on a sleep.
 """
 
 from __future__ import annotations
@@ -66,6 +68,8 @@ class FakeLola:
         self._listener.bind(self.path)
         self._listener.listen(1)
         self._stop = False
+        self._stopped = threading.Event()  # close(): wakes the real-time pacing at once
+        self._cond = threading.Condition()  # notified at every frame sent and reply received
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
@@ -84,12 +88,20 @@ class FakeLola:
         return f
 
     def _apply(self, msg: dict) -> None:
-        self.replies.append(msg)
-        self.reply_frame.append(len(self.sent))
-        if "Position" in msg:
-            self.position = list(msg["Position"])
-        if "Stiffness" in msg:
-            self.stiffness = list(msg["Stiffness"])
+        with self._cond:
+            self.replies.append(msg)
+            self.reply_frame.append(len(self.sent))
+            if "Position" in msg:
+                self.position = list(msg["Position"])
+            if "Stiffness" in msg:
+                self.stiffness = list(msg["Stiffness"])
+            self._cond.notify_all()
+
+    def wait_for(self, predicate, timeout: float = 5.0) -> bool:
+        """Wait until ``predicate()`` is true, re-checked at every frame sent and every reply
+        received, for at most ``timeout`` seconds; whether it became true."""
+        with self._cond:
+            return self._cond.wait_for(predicate, timeout)
 
     def _run(self) -> None:
         try:
@@ -111,7 +123,9 @@ class FakeLola:
                         return
                     data = msgpack.packb(self.frame(len(self.sent)), use_single_float=True)
                     conn.sendall(data)
-                    self.sent.append(data)
+                    with self._cond:
+                        self.sent.append(data)
+                        self._cond.notify_all()
                     t_next += self.period
                     got = False
                     while not self._stop:
@@ -129,8 +143,8 @@ class FakeLola:
                             got = True
                         if got and self.lockstep:
                             break
-                    if not self.lockstep:
-                        time.sleep(max(0.0, t_next - time.monotonic()))
+                    if not self.lockstep:  # the robot's 12 ms clock (close() interrupts it)
+                        self._stopped.wait(max(0.0, t_next - time.monotonic()))
         except BaseException as exc:  # noqa: BLE001 - reported to the test
             self.error = exc
         finally:
@@ -138,4 +152,7 @@ class FakeLola:
 
     def close(self) -> None:
         self._stop = True
+        self._stopped.set()
+        with self._cond:
+            self._cond.notify_all()
         self._thread.join(timeout=5.0)

@@ -113,6 +113,43 @@ def test_core_imports_and_ticks_without_mujoco():
     assert out.stdout.strip().endswith("ok")
 
 
+def test_config_engine_and_cli_load_no_backend():
+    """With ``mujoco`` refused by a meta-path finder, the root configuration, every engine module,
+    the registry of backends and the CLI (its parser: every command) import, and no module of the
+    simulator (``zmpwalk.sim``) or of the LoLA backend is loaded; the registry still names and
+    builds both backends (lazily)."""
+    code = textwrap.dedent(
+        """
+        import importlib, pkgutil, sys
+
+        class RefuseMujoco:
+            def find_spec(self, name, path=None, target=None):
+                if name == "mujoco" or name.startswith("mujoco."):
+                    raise ImportError("mujoco is blocked")
+                return None
+
+        sys.meta_path.insert(0, RefuseMujoco())
+        import zmpwalk.config, zmpwalk.engine, zmpwalk.cli, zmpwalk.backends
+        import zmpwalk.engine as engine
+        for info in pkgutil.iter_modules(engine.__path__):
+            importlib.import_module(f"zmpwalk.engine.{info.name}")
+        zmpwalk.cli.build_parser()
+        from zmpwalk.backends import parse_robot
+        from zmpwalk.config import Config
+        from zmpwalk.engine.period import configured
+        assert parse_robot("sim").name == "sim" and parse_robot("lola:/x").path == "/x"
+        assert configured(Config(), parse_robot("lola")).model.ts == 0.012
+        loaded = sorted(m for m in sys.modules if m.startswith(("zmpwalk.sim", "zmpwalk.lola",
+                                                               "mujoco")))
+        assert not loaded, loaded
+        print("ok")
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("ok")
+
+
 def test_a_walk_does_not_import_scipy_signal():
     """scipy.signal takes ~1.7 s to import; only identification needs it (lfilter), so the walk
     engine and the simulator backend must not pull it in at start-up."""

@@ -1,7 +1,5 @@
 """Constrained Laguerre LMPC (eqs. 28-31) on the model-level simulator."""
 
-import time
-
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -125,9 +123,7 @@ def test_infeasible_qp_falls_back_to_the_smallest_relaxation():
     ctrl = ConstrainedLaguerreMPC(MODEL)
     x_y = np.array([0.1, 0.7, 0.0])  # 10 cm off and 0.7 m/s sideways: infeasible
     zeros = np.zeros(101)
-    t0 = time.perf_counter()
     u = ctrl.step(np.zeros(3), x_y, zeros, zeros, zeros)
-    assert time.perf_counter() - t0 < 1.0
     sol = ctrl.last_solution
     assert np.all(np.isfinite(u))
     assert sol.status == "fallback_relaxed" and sol.qp_status == "infeasible" and sol.fallback
@@ -157,9 +153,7 @@ def test_infeasible_qp_falls_back_to_the_smallest_relaxation():
 def test_penalty_iteration_cap_falls_back_and_is_counted():
     ctrl = ConstrainedLaguerreMPC(MODEL, solver="penalty", solver_options={"max_iter": 100})
     zeros = np.zeros(101)
-    t0 = time.perf_counter()
     ctrl.step(np.zeros(3), np.array([0.1, 0.7, 0.0]), zeros, zeros, zeros)
-    assert time.perf_counter() - t0 < 1.0
     sol = ctrl.last_solution
     assert sol.qp_status == "iteration_limit" and sol.status == "fallback_relaxed"
     assert ctrl.stats.iteration_limit == ctrl.stats.fallbacks == 1

@@ -86,7 +86,7 @@ def test_ramped_load_split_joins_the_single_supports_without_a_jump():
 def _walk(engine: dict, steps: int = 8, speed: float = 0.14):
     """Walk the simulated NAO; per tick the IK's foot targets in the torso frame (2, 3) and the
     targets in force on the robot (26,)."""
-    from zmpwalk.engine.backends import SimBackend
+    from zmpwalk.backends import SimBackend
     from zmpwalk.engine.walk import WalkEngine, standing_posture
 
     data = config_to_mapping(Config())

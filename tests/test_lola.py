@@ -7,7 +7,6 @@ import dataclasses
 import json
 import math
 import sys
-import time
 from pathlib import Path
 
 import msgpack
@@ -17,10 +16,10 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from fake_lola import NOTES_JOINTS, FakeLola, standing_positions  # noqa: E402
 
+from zmpwalk.backends import LolaBackend, parse_robot  # noqa: E402
 from zmpwalk.config import Config  # noqa: E402
-from zmpwalk.engine.backends import LolaBackend, parse_robot  # noqa: E402
+from zmpwalk.config.lola import LolaConfig  # noqa: E402
 from zmpwalk.engine.run import run_walk  # noqa: E402
-from zmpwalk.lola.config import LolaConfig  # noqa: E402
 from zmpwalk.lola.protocol import (  # noqa: E402
     LolaProtocolError,
     check_subset,
@@ -115,13 +114,11 @@ def test_stand_up_ramps_stiffness_and_actuator_frames_stay_in_limits(sock):
     try:
         with LolaRobot(sock, FAST) as robot:
             robot.stand_up(goal)
-            # the fake server records each frame in its own thread, so the frame that completes
+            # the fake server records each reply in its own thread, so the one that completes
             # the ramp may still be on its way when stand_up returns: wait for it (at most 2 s)
-            deadline = time.monotonic() + 2.0
-            while time.monotonic() < deadline and not any(
-                m["Stiffness"][knee] >= 1.0 - 1e-6 for m in list(fake.replies)
-            ):
-                time.sleep(0.005)
+            fake.wait_for(
+                lambda: any(m["Stiffness"][knee] >= 1.0 - 1e-6 for m in fake.replies), 2.0
+            )
             got = list(fake.replies)
             full = [i for i, m in enumerate(got) if m["Stiffness"][knee] >= 1.0 - 1e-6]
             assert full, "the stiffness ramp never reached 1"
@@ -181,12 +178,14 @@ def test_watchdog_resends_a_slow_tick_and_sits_down_a_stalled_engine(sock):
             robot.step()
         n_before = robot.counters["missed_frames"]
         robot.command(robot.read().q)
-        time.sleep(0.03)  # one slow tick: 2-3 frames pass without a command
+        sent = len(fake.sent)  # one slow tick: 2 frames pass without a command
+        assert fake.wait_for(lambda: len(fake.sent) >= sent + 2)
         robot.step()
         slow = robot.counters["missed_frames"] - n_before
         assert slow >= 1 and robot.stop_reason is None
         with robot._cond:  # the whole process stalls (I/O thread included): frames queue up
-            time.sleep(0.06)
+            sent = len(fake.sent)
+            assert fake.wait_for(lambda: len(fake.sent) >= sent + 4)
         for _ in range(3):
             robot.command(robot.read().q)
             robot.step()
@@ -194,10 +193,10 @@ def test_watchdog_resends_a_slow_tick_and_sits_down_a_stalled_engine(sock):
         assert robot.stop_reason is None
         replies_before_stall = len(fake.replies)
         frames_before_stall = len(fake.sent)
-        time.sleep(0.4)  # the engine stalls: > max_missed_frames frames
-        assert "watchdog" in (robot.stop_reason or "")
+        # the engine stalls: after max_missed_frames frames the watchdog sits the robot down
+        assert fake.wait_for(lambda: "watchdog" in (robot.stop_reason or ""))
         assert len(fake.replies) - replies_before_stall >= len(fake.sent) - frames_before_stall - 1
-        time.sleep(FAST.sit_blend_s + 0.2)
+        assert fake.wait_for(lambda: max(fake.replies[-1]["Stiffness"]) == 0.0)  # sat, limp
         last = fake.replies[-1]
         robot.close()
     finally:
@@ -294,13 +293,14 @@ def test_fall_lowers_the_stiffness(sock, edit, reason):
         while not robot.fallen and len(fake.sent) < 200:
             robot.command(robot.read().q)
             robot.step()
-        time.sleep(0.1)
+        legs, arms = FAST.fall_stiffness
+        knee = NOTES_JOINTS.index("LKneePitch")
+        assert fake.wait_for(lambda: fake.replies[-1]["Stiffness"][knee] == pytest.approx(legs))
         after_fall = list(fake.replies)
         robot.close()
     finally:
         fake.close()
     assert robot.fallen and reason in robot.stop_reason
-    legs, arms = FAST.fall_stiffness
     last = after_fall[-1]["Stiffness"]
     assert last[NOTES_JOINTS.index("LKneePitch")] == pytest.approx(legs)
     assert last[NOTES_JOINTS.index("LShoulderPitch")] == pytest.approx(arms)

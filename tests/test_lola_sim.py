@@ -138,12 +138,12 @@ def test_controllers_and_lola_backend_run_without_mujoco(tmp_path):
         sys.path.insert(0, {str(TESTS)!r})
         from fake_lola import FakeLola
         from zmpwalk.config import Config
-        from zmpwalk.engine.backends import LolaBackend
+        from zmpwalk.backends import LolaBackend
         from zmpwalk.engine.controllers import build_controller
         from zmpwalk.engine.period import retime
         from zmpwalk.engine.run import run_walk
         from zmpwalk.gait.plan import FootstepPlanner
-        from zmpwalk.lola.config import LolaConfig
+        from zmpwalk.config.lola import LolaConfig
         from zmpwalk.model.cart_table import CartTable
         cfg = retime(Config(), 0.012)
         model = CartTable.from_config(cfg.model)

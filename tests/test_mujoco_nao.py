@@ -7,12 +7,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from zmpwalk.config.sim import RobotConfig, SensorConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.disturbances import Push, constant_push
 from zmpwalk.nao.interface import Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
-from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
-from zmpwalk.sim.mujoco.disturbances import Push, constant_push
 from zmpwalk.sim.mujoco.robot import MujocoNao
 from zmpwalk.sim.mujoco.sensors import FSR_XY_IN_FOOT
 

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from zmpwalk.config import ConfigError, config_from_mapping
+from zmpwalk.config.sim import RobotConfig, SensorConfig
 from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.posture import crouch_posture
 from zmpwalk.sim.mujoco import mjcf
-from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 from zmpwalk.sim.mujoco.robot import MujocoNao
 
 IDEAL = SensorConfig(profile="ideal")

@@ -61,7 +61,7 @@ def test_a_failing_progress_stream_switches_the_bar_off(capsys):
 
 
 def test_push_record_format():
-    from zmpwalk.sim.mujoco.disturbances import parse_push
+    from zmpwalk.nao.disturbances import parse_push
 
     assert push_record(parse_push("1,2,3,inf")) == {
         "start_s": 1.0, "duration_s": "inf", "force_n": [2.0, 3.0, 0.0]

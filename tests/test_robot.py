@@ -8,8 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from zmpwalk.config.sim import RobotConfig, SensorConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.disturbances import Push, constant_push, parse_push
 from zmpwalk.nao.posture import (
     com_height_of_bend,
     crouch_bend,
@@ -19,8 +21,6 @@ from zmpwalk.nao.posture import (
 )
 from zmpwalk.settings import ConfigError
 from zmpwalk.sim.mujoco import mjcf
-from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
-from zmpwalk.sim.mujoco.disturbances import Push, constant_push, parse_push
 from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,

@@ -60,7 +60,7 @@ def test_metrics_have_every_key_with_its_type(short_run):
     for key in ("controller_step_us", "engine_tick_us"):
         assert metrics[key]["median"] > 0 and metrics[key]["p99"] >= metrics[key]["median"]
     assert metrics["commanded"] == {"vx": cfg.engine.speed, "vy": 0.0, "wz": 0.0}
-    from zmpwalk.engine.backends import SimBackend
+    from zmpwalk.backends import SimBackend
 
     # the configuration that ran: the simulator designs the estimator for its ideal sensors
     assert metrics["config"] == config_to_mapping(SimBackend().design(cfg))
@@ -169,8 +169,8 @@ def test_new_run_dir_does_not_reuse_a_folder(tmp_path):
 def test_the_simulator_designs_the_estimator_for_ideal_sensors_only():
     """SimBackend.design: ideal FSRs have no delay, the estimator is designed for none; the
     realistic profile and a real robot keep the configured design."""
+    from zmpwalk.backends import LolaBackend, SimBackend
     from zmpwalk.config import Config
-    from zmpwalk.engine.backends import LolaBackend, SimBackend
 
     data = config_to_mapping(Config())
     data["sensors"]["profile"] = "ideal"

@@ -66,7 +66,7 @@ def _version() -> str:
 
 
 def row_from_metrics(task: dict, metrics: dict, error: str | None, wall: float, warnings: str):
-    """The table row of a run (column meanings in docs/campaigns.md)."""
+    """The table row of a run (column meanings in docs/guide/campaigns.md)."""
     push = task.get("push")
     row: dict[str, Any] = {"run_key": task["key"]}
     for name, value in task["axes"].items():
@@ -93,7 +93,7 @@ def run_task(task: dict) -> dict:
     """Run one walk (``task`` from :meth:`zmpwalk.campaign.spec.RunSpec.task`) -> its row."""
     from zmpwalk.config import config_from_mapping
     from zmpwalk.engine.run import run_walk
-    from zmpwalk.sim.mujoco.disturbances import Push
+    from zmpwalk.nao.disturbances import Push
 
     t0 = time.perf_counter()
     stream = io.StringIO()

@@ -55,7 +55,7 @@ def add_config_option(p: argparse.ArgumentParser) -> None:
 
 
 def add_robot_option(p: argparse.ArgumentParser) -> None:
-    """``--robot sim|lola[:PATH]`` into ``args.robot`` (see ``engine.backends.parse_robot``)."""
+    """``--robot sim|lola[:PATH]`` into ``args.robot`` (:func:`zmpwalk.backends.parse_robot`)."""
     p.add_argument(
         "--robot",
         default="sim",
@@ -77,10 +77,10 @@ def base_config(path: str | None) -> Config:
 
 
 def parse_pushes(texts) -> list:
-    """``--push`` texts -> :class:`~zmpwalk.sim.mujoco.disturbances.Push` objects.
+    """``--push`` texts -> :class:`~zmpwalk.nao.disturbances.Push` objects.
 
     Raises ``ValueError`` naming the bad text."""
-    from zmpwalk.sim.mujoco.disturbances import parse_push
+    from zmpwalk.nao.disturbances import parse_push
 
     pushes = []
     for text in texts:

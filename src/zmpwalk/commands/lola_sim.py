@@ -1,4 +1,4 @@
-"""``zmpwalk lola-sim``: the simulated NAO served as a LoLA robot (:mod:`zmpwalk.lola.server`).
+"""``zmpwalk lola-sim``: the simulated NAO served as a LoLA robot (:mod:`zmpwalk.sim.lola_server`).
 
 Run it, then drive it like a real NAO v6::
 
@@ -43,16 +43,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from zmpwalk.engine.period import NAO_V6_PERIOD, retime
+    from zmpwalk.config.lola import PERIOD
+    from zmpwalk.engine.period import retime
 
-    cfg = retime(base_config(args.config), NAO_V6_PERIOD)
+    cfg = retime(base_config(args.config), PERIOD)
     if args.seed is not None:
         cfg = dataclasses.replace(cfg, sensors=dataclasses.replace(cfg.sensors, seed=args.seed))
     if args.clients is not None and args.clients < 1:
         raise ValueError(f"--clients must be >= 1, got {args.clients}")
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"--duration must be > 0 s, got {args.duration}")
-    from zmpwalk.lola.server import LolaSimServer
+    from zmpwalk.sim.lola_server import LolaSimServer
 
     if args.press_chest_at is not None and not args.press_chest_at >= 0:
         raise ValueError(f"--press-chest-at must be >= 0 s, got {args.press_chest_at}")

@@ -1,10 +1,11 @@
-"""``zmpwalk stand``: the simulated NAO stands under its servos in the crouched walking posture.
+"""``zmpwalk stand``: a NAO stands under its servos in the crouched walking posture.
 
 No balance control: the servos hold the crouch (CoM at ``model.com_height`` above the soles).
 Optional pushes on the torso (``--push T,FX,FY,DURATION``, repeatable; DURATION may be ``inf``
 for a constant push as in the paper's Fig. 14). The run is :func:`zmpwalk.engine.stand.run_stand`
 (its files: ``sensors.csv``, ``metrics.json``, ``cop.png``, ``stand.mp4`` with ``--video``);
-this module only parses the options and prints the result.
+this module only parses the options, picks the backend (``--robot``, :mod:`zmpwalk.backends`)
+and prints the result.
 """
 
 from __future__ import annotations
@@ -79,33 +80,33 @@ def run(args: argparse.Namespace) -> int:
         ground = args.ground
     if ground:
         cfg = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, ground=ground))
-    if args.duration < cfg.robot.control_dt:
+    from zmpwalk.backends import parse_robot
+
+    backend = parse_robot(args.robot)  # ValueError (exit 2) names the allowed robots
+    period = backend.period(cfg)
+    if args.duration < period:
         raise ValueError(
-            f"--duration must be at least one control period (robot.control_dt = "
-            f"{cfg.robot.control_dt:g} s), got {args.duration!r}"
+            f"--duration must be at least one control period ({backend.name}: {period:g} s), "
+            f"got {args.duration!r}"
         )
+    if (pushes or args.video or args.viewer) and not backend.can_push:
+        raise ValueError("--push, --video and --viewer need the simulator (--robot sim)")
     from zmpwalk.engine.run import new_run_dir
     from zmpwalk.engine.stand import run_stand
 
     if args.out is not None and not args.out.strip():
         raise ValueError("--out must name a folder, got ''")
     out = args.out if args.out is not None else str(new_run_dir("stand"))
-    if args.robot != "sim":
-        from zmpwalk.engine.stand_lola import run_lola_stand
-
-        if pushes or args.video or args.viewer:
-            raise ValueError("--push, --video and --viewer need the simulator (--robot sim)")
-        run_lola_stand(cfg, args.robot, out, args.duration)
-        return 0
     metrics = run_stand(
-        cfg, out, args.duration, pushes, video=args.video, viewer=args.viewer,
+        cfg, out, args.duration, pushes, backend=backend, video=args.video, viewer=args.viewer,
         progress=not args.no_progress, stream=sys.stderr, overwrite=args.overwrite,
     )  # fmt: skip
     result = f"FELL at {metrics['fall_time_s']:.2f} s" if metrics["fell"] else "stood"
+    realtime = metrics["realtime_factor"]
     print(
         f"{result} for "
-        f"{metrics['duration_s']:.2f} s (real-time x{metrics['realtime_factor']:.1f}); "
-        f"wrote {out}/",
+        f"{metrics['duration_s']:.2f} s on {args.robot} (real-time x"
+        f"{'n/a' if realtime is None else format(realtime, '.1f')}); wrote {out}/",
         file=sys.stderr,
     )
     if metrics.get("video_error"):

@@ -31,6 +31,8 @@ from typing import TextIO
 
 import numpy as np
 
+from zmpwalk.nao.interface import SimulationUnstable
+
 __all__ = [
     "OUTCOMES", "to_json", "push_record", "write_json_atomic", "atomic_path", "claim_run_dir",
     "make_out_dir",
@@ -195,7 +197,7 @@ def _reason(exc: OSError) -> str:
 
 
 def push_record(p) -> dict:
-    """A :class:`~zmpwalk.sim.mujoco.disturbances.Push` as JSON (walk and stand metrics)."""
+    """A :class:`~zmpwalk.nao.disturbances.Push` as JSON (walk and stand metrics)."""
     return {
         "start_s": p.start,
         "duration_s": p.duration if math.isfinite(p.duration) else "inf",
@@ -222,8 +224,6 @@ def to_json(value):
 
 def outcome_of(error: BaseException | None, fell: bool) -> str:
     """The outcome (:data:`OUTCOMES`) of a run that ended by ``error`` (None: by itself)."""
-    from zmpwalk.sim.health import SimulationUnstable
-
     if isinstance(error, KeyboardInterrupt):
         return "interrupted"
     if isinstance(error, SimulationUnstable):
@@ -246,8 +246,9 @@ class OptionalVideo:
     """An MP4 of the run that may fail without failing the run (no renderer, no encoder).
 
     ``OptionalVideo(path, stream, enabled)``; ``capture(robot)`` every tick, ``close()`` at the
-    end. On the first failure: one warning on ``stream``, the partial file removed, ``error``
-    set to the reason; later calls do nothing.
+    end. The writer is the robot's (:meth:`~zmpwalk.nao.interface.Robot.video_writer`), opened
+    at the first capture. On the first failure: one warning on ``stream``, the partial file
+    removed, ``error`` set to the reason; later calls do nothing.
     """
 
     def __init__(self, path: Path, stream: TextIO, enabled: bool = True):
@@ -256,13 +257,9 @@ class OptionalVideo:
         self.enabled = enabled
         self.error: str | None = None
         self._writer = None
-        if enabled:
-            self._guard(self._open)
 
-    def _open(self) -> None:
-        from zmpwalk.sim.mujoco.video import VideoWriter
-
-        self._writer = VideoWriter(self.path)
+    def _open(self, robot) -> None:
+        self._writer = robot.video_writer(self.path)
 
     def _guard(self, action, *args) -> None:
         try:
@@ -282,6 +279,8 @@ class OptionalVideo:
         return self._writer is not None
 
     def capture(self, robot) -> None:
+        if self._writer is None and self.enabled and self.error is None:
+            self._guard(self._open, robot)
         if self._writer is not None:
             self._guard(self._writer.capture, robot)
 

@@ -21,7 +21,7 @@ meaning of each parameter:
 
 Weights (``preview.r``, ``lmpc.r``, the observer's and the filter's variances) are kept: they are
 per-sample quantities too, but the walks at 12 ms meet the acceptance walks with them unchanged
-(docs/real-nao.md), so no rescaling rule is invented for them.
+(docs/guide/real-nao.md), so no rescaling rule is invented for them.
 """
 
 from __future__ import annotations
@@ -31,10 +31,7 @@ import math
 
 from zmpwalk.config import Config
 
-__all__ = ["retime", "NAO_V6_PERIOD"]
-
-NAO_V6_PERIOD = 0.012
-"""LoLA's frame period on a NAO v6 [s] (83.3 Hz; docs/lola-protocol.md)."""
+__all__ = ["retime", "configured"]
 
 _GAIT_DURATIONS = (
     "single_support_s", "double_support_s", "initial_stand_s", "initial_shift_s",
@@ -100,3 +97,10 @@ def retime(cfg: Config, ts: float) -> Config:
         gait=gait,
         robot=robot,
     )
+
+
+def configured(cfg: Config, backend) -> Config:
+    """``cfg`` as it runs on ``backend`` (a :mod:`zmpwalk.backends` backend): every design
+    retimed to the backend's control period (:func:`retime`), then the backend's own design
+    adjustments (``backend.design``: the estimator for the simulator's ideal sensors)."""
+    return backend.design(retime(cfg, backend.period(cfg)))

@@ -1,22 +1,29 @@
-"""Standing on the simulated NAO: the servos hold the crouched walking posture, no balance control.
+"""Standing a NAO in the crouched walking posture: the servos hold it, no balance control.
 
-:func:`run_stand` stands the robot (CoM at ``model.com_height`` above the soles) for a given
-simulated time, optionally pushed on the torso, and writes to ``out_dir``:
+:func:`run_stand` stands the robot of a backend (:mod:`zmpwalk.backends`: the simulator or a NAO
+v6 through LoLA) in the crouch (CoM at ``model.com_height`` above the soles) for a given time,
+optionally pushed on the torso (the simulator), and writes to ``out_dir``:
 
-- ``sensors.csv``: one row per control tick (10 ms), flushed as it goes: FSR forces, per-foot
-  CoPs, the FSR ZMP (level frame and, placed with the true torso position, world), the true ZMP,
-  CoM, torso height and tilt (:data:`CSV_COLUMNS`);
-- ``metrics.json``: ``fell``, ``fall_time_s``, ``duration_s``, ``realtime_factor``, CoP mean and
-  spread (true and FSR), the crouch joint angles, the configuration;
-- ``cop.png``: the FSR centre of pressure against the true one;
-- ``stand.mp4`` with ``video=True``.
+- ``sensors.csv``: one row per control tick, flushed as it goes: FSR forces, per-foot CoPs, the
+  FSR ZMP (level frame and, placed with the true torso position, world), the true ZMP, CoM, torso
+  height and tilt (:data:`CSV_COLUMNS`); a robot without ground truth (a real one) leaves the
+  world and truth columns empty;
+- ``metrics.json``: ``robot``, ``fell``, ``fall_time_s``, ``duration_s``, ``realtime_factor``,
+  CoP mean and spread (true and FSR, world; FSR, level frame), the crouch joint angles, what the
+  backend counted (``lola``: frames, missed frames), the configuration;
+- ``cop.png``: the FSR centre of pressure against the true one (a real robot: the FSR one);
+- ``stand.mp4`` with ``video=True`` (the simulator).
 
-The run stops :data:`STOP_AFTER_FALL_S` after a fall. The duration is bounded to
-:data:`MAX_DURATION_S`; ``metrics.json`` carries ``"outcome"`` as a walk's.
+A real robot is blended from its measured posture to the crouch with the stiffness ramped up
+(the backend's ``open``) and sits down and goes limp at the end. The run stops
+:data:`STOP_AFTER_FALL_S` after a fall, or when the robot stops by itself (a real robot's chest
+button). The duration is bounded to :data:`MAX_DURATION_S`; ``metrics.json`` carries
+``"outcome"`` as a walk's.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -36,9 +43,11 @@ from zmpwalk.engine.harness import (
     warn,
     write_json_atomic,
 )
-from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.engine.period import retime
 
-__all__ = ["run_stand", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS", "MAX_DURATION_S"]
+__all__ = [
+    "run_stand", "cop_stats", "CSV_COLUMNS", "STOP_AFTER_FALL_S", "LEG_JOINTS", "MAX_DURATION_S",
+]  # fmt: skip
 
 STOP_AFTER_FALL_S = 0.5
 FILES = {"metrics": "metrics.json", "log": "sensors.csv", "cop": "cop.png", "video": "stand.mp4"}
@@ -61,7 +70,8 @@ _COL = {name: i for i, name in enumerate(CSV_COLUMNS)}
 LEG_JOINTS = ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
 
 
-def _stats(values: np.ndarray) -> dict:
+def cop_stats(values: np.ndarray) -> dict:
+    """Mean and standard deviation per column of the finite rows of ``values``."""
     values = values[np.all(np.isfinite(values), axis=1)]
     if len(values) == 0:
         return {"mean": None, "std": None}
@@ -70,12 +80,15 @@ def _stats(values: np.ndarray) -> dict:
 
 def _row(robot) -> list[float]:
     frame = robot.read()
+    level = [frame.t, *frame.fsr_left, *frame.fsr_right, frame.load_left, frame.load_right,
+             *frame.cop_left, *frame.cop_right, *frame.zmp]  # fmt: skip
+    if not robot.has_truth:  # no ground truth: the world and truth columns stay empty
+        return [*level, *[math.nan] * 8, robot.torso_tilt()]
     truth = robot.truth()
     zmp_fsr = truth.torso_pos + frame.zmp  # level frame placed at the true torso
     return [
-        frame.t, *frame.fsr_left, *frame.fsr_right, frame.load_left, frame.load_right,
-        *frame.cop_left, *frame.cop_right, *frame.zmp, zmp_fsr[0], zmp_fsr[1],
-        truth.zmp[0], truth.zmp[1], *truth.com, truth.torso_pos[2], robot.torso_tilt(),
+        *level, zmp_fsr[0], zmp_fsr[1], truth.zmp[0], truth.zmp[1], *truth.com,
+        truth.torso_pos[2], robot.torso_tilt(),
     ]  # fmt: skip
 
 
@@ -84,36 +97,47 @@ def run_stand(
     out_dir: str | Path,
     duration: float,
     pushes=(),
+    *,
+    backend,
     video: bool = False,
     viewer: bool = False,
     progress: bool = True,
     stream: TextIO | None = None,
     overwrite: bool = False,
 ) -> dict:
-    """Stand the simulated NAO for ``duration`` simulated seconds; returns the metrics.
+    """Stand the robot of ``backend`` for ``duration`` seconds; returns the metrics.
 
     Args:
-        cfg: the configuration (``model.com_height``, ``robot``, ``sensors``).
+        cfg: the configuration (``model.com_height``, the backend's sections), retimed to the
+            backend's control period.
         out_dir: output folder (created; refused if it holds another run, unless ``overwrite``).
-        duration: simulated time [s], from one control period to :data:`MAX_DURATION_S`.
-        pushes: :class:`~zmpwalk.sim.mujoco.disturbances.Push` objects on the torso.
-        video: also write ``stand.mp4``; viewer: show ``mujoco.viewer`` if a display exists.
+        duration: time [s], from one control period to :data:`MAX_DURATION_S`.
+        pushes: :class:`~zmpwalk.nao.disturbances.Push` objects on the torso (a backend that
+            ``can_push``).
+        backend: the robot (:func:`zmpwalk.backends.parse_robot`).
+        video: also write ``stand.mp4`` (a backend that ``can_film``); viewer: show the
+            backend's live viewer if a display exists.
         progress: draw a progress bar on ``stream`` (default ``sys.stderr``).
 
     ``metrics.json`` is written however the run ends, with ``"outcome"`` as a walk's
     (:func:`zmpwalk.engine.run.run_walk`); an interruption, an unstable simulation or an error
     is raised after it.
     """
-    dt = cfg.robot.control_dt
+    cfg = retime(cfg, backend.period(cfg))
+    dt = cfg.model.ts
     if not (isinstance(duration, (int, float)) and dt <= duration <= MAX_DURATION_S):
         raise ValueError(
             f"--duration must be a number of seconds from {dt:g} (one control period) to "
             f"{MAX_DURATION_S:g}, got {duration!r}"
         )
+    pushes = tuple(pushes)
+    if pushes and not backend.can_push:
+        raise ValueError(f"--push needs the simulator (--robot sim), not {backend.name}")
+    if video and not backend.can_film:
+        raise ValueError(f"--video needs the simulator (--robot sim), not {backend.name}")
     stream = sys.stderr if stream is None else stream
     out = Path(out_dir)
-    pushes = tuple(pushes)
-    posture = crouch_posture(cfg.model.com_height)
+    posture = backend.base_posture(cfg)
     rows = np.full((int(round(duration / dt)), len(CSV_COLUMNS)), np.nan)
     state = {"robot": None, "ticks": 0, "wall_physics": 0.0, "error": None}
     t_start = time.perf_counter()
@@ -125,11 +149,8 @@ def run_stand(
             claimed = True
         film = OptionalVideo(out / "stand.mp4", stream, enabled=video)
         with signals_deferred():  # a signal inside an extension's import: an ImportError
-            from zmpwalk.sim.mujoco.robot import MujocoNao
-
-        state["robot"] = robot = MujocoNao(
-            cfg.robot, cfg.sensors, posture=posture, disturbances=pushes, viewer=viewer
-        )
+            backend.prepare()
+        state["robot"] = robot = backend.open(cfg, posture, pushes, viewer=viewer)
         bar = ProgressBar(len(rows), "stand", stream, enabled=progress)
         try:
             _hold(robot, posture, rows, out / "sensors.csv", film, bar, stream, state)
@@ -142,9 +163,12 @@ def run_stand(
     wall = time.perf_counter() - t_start
     film.close()
     if state["robot"] is not None:
-        state["robot"].close()
+        try:
+            state["robot"].close()  # a real robot sits down and goes limp
+        except Exception as exc:  # noqa: BLE001 - recorded in metrics.json, then re-raised
+            state["error"] = state["error"] or exc
     data = rows[: state["ticks"]]
-    metrics = _metrics(cfg, state, data, posture, pushes, duration, wall)
+    metrics = _metrics(cfg, backend, state, data, posture, pushes, duration, wall)
     metrics["outcome"] = outcome_of(state["error"], metrics["fell"])
     if state["error"] is not None:
         metrics["error"] = f"{type(state['error']).__name__}: {state['error']}"
@@ -154,10 +178,12 @@ def run_stand(
     if len(data):
         t = data[:, _COL["t"]]
         true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
-        fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
+        world = metrics["has_truth"]  # else the FSR CoP in the level frame, no truth beside it
+        fsr = ("zmp_fsr_x", "zmp_fsr_y") if world else ("zmp_level_x", "zmp_level_y")
+        fsr_zmp = data[:, [_COL[fsr[0]], _COL[fsr[1]]]]
         fall_time = metrics["fall_time_s"]
         try:
-            _plot(out / "cop.png", t, fsr_zmp, true_zmp, fall_time, pushes)
+            _plot(out / "cop.png", t, fsr_zmp, true_zmp, fall_time, pushes, world)
         except Exception as exc:  # noqa: BLE001 - the plot is optional
             warn(stream, f"the plot failed ({type(exc).__name__}: {exc})")
     metrics["files"] = {k: n for k, n in FILES.items() if (out / n).is_file()}
@@ -187,12 +213,12 @@ def _hold(robot, posture, rows, csv_path: Path, film, bar, stream, state) -> Non
             if robot.fallen and stop_tick is None:
                 stop_tick = tick + int(round(STOP_AFTER_FALL_S / robot.control_dt))
                 warn(stream, f"fell at t = {robot.fall_time:.2f} s")
-            if stop_tick is not None and tick >= stop_tick:
+            if (stop_tick is not None and tick >= stop_tick) or robot.stop_reason:
                 break
             bar.update(tick + 1, f"torso z {row[_COL['torso_z']]:.3f} m")
 
 
-def _metrics(cfg, state, data, posture, pushes, duration, wall) -> dict:
+def _metrics(cfg, backend, state, data, posture, pushes, duration, wall) -> dict:
     from zmpwalk.nao import description as nao
 
     robot = state["robot"]
@@ -201,9 +227,14 @@ def _metrics(cfg, state, data, posture, pushes, duration, wall) -> dict:
     t = data[:, _COL["t"]]
     true_zmp = data[:, [_COL["zmp_true_x"], _COL["zmp_true_y"]]]
     fsr_zmp = data[:, [_COL["zmp_fsr_x"], _COL["zmp_fsr_y"]]]
+    level = data[:, [_COL["zmp_level_x"], _COL["zmp_level_y"]]]
     upright = t < robot.fall_time if fell else np.ones(len(t), dtype=bool)
     physics = state["wall_physics"]
+    truth = robot is not None and robot.has_truth
+    report = robot.report() if robot is not None and hasattr(robot, "report") else None
     return {
+        "robot": backend.name,
+        "has_truth": bool(truth),
         "fell": bool(fell),
         "fall_time_s": robot.fall_time if fell else None,
         "duration_s": sim_time,
@@ -212,24 +243,27 @@ def _metrics(cfg, state, data, posture, pushes, duration, wall) -> dict:
         "realtime_factor": float(sim_time / wall) if wall > 0 and sim_time > 0 else None,
         "realtime_factor_step_only": float(sim_time / physics) if physics > 0 else None,
         "wall_time_s": float(wall),
-        "sensors": cfg.sensors.profile,
-        "ground": cfg.robot.ground,
+        "sensors": cfg.sensors.profile if truth else "real robot",
+        "ground": cfg.robot.ground if truth else None,
+        "stop_reason": None if robot is None else robot.stop_reason,
         "pushes": [push_record(p) for p in pushes],
         "cop_statistics_over": "ticks before the fall (all ticks if it did not fall)",
-        "cop_true_world": _stats(true_zmp[upright]),
-        "cop_fsr_world": _stats(fsr_zmp[upright]),
-        "cop_fsr_minus_true": _stats((fsr_zmp - true_zmp)[upright]),
+        "cop_true_world": cop_stats(true_zmp[upright]),
+        "cop_fsr_world": cop_stats(fsr_zmp[upright]),
+        "cop_fsr_minus_true": cop_stats((fsr_zmp - true_zmp)[upright]),
+        "cop_fsr_level": cop_stats(level[upright]),
         "com_height_mean_m": float(np.mean(data[upright, _COL["com_z"]]))
-        if np.any(upright)
+        if truth and np.any(upright)
         else None,
         "crouch_posture_rad": {
             n: float(posture[i]) for i, n in enumerate(nao.JOINT_NAMES) if n[1:] in LEG_JOINTS
         },
+        **({backend.name: report} if report is not None else {}),
         "config": config_to_mapping(cfg),
     }
 
 
-def _plot(path: Path, t, fsr_zmp, true_zmp, fall_time, pushes) -> None:
+def _plot(path: Path, t, fsr_zmp, true_zmp, fall_time, pushes, world: bool) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -246,7 +280,8 @@ def _plot(path: Path, t, fsr_zmp, true_zmp, fall_time, pushes) -> None:
             ax.axvline(fall_time, color="red", ls="--", lw=1)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
-    axes[0].set_title("Standing NAO: centre of pressure, FSR vs true (world frame)")
+    axes[0].set_title("Standing NAO: centre of pressure, FSR vs true (world frame)" if world
+                      else "Standing NAO: FSR centre of pressure (level frame)")  # fmt: skip
     axes[1].set_xlabel("time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -29,7 +29,7 @@ from zmpwalk.engine.plots import plot_bias, plot_zmp_axis
 from zmpwalk.engine.record import COL
 from zmpwalk.engine.run import run_walk
 from zmpwalk.engine.runlog import read_log
-from zmpwalk.sim.mujoco.disturbances import constant_push
+from zmpwalk.nao.disturbances import constant_push
 
 __all__ = ["make_fig11", "make_fig12", "make_fig13", "make_fig14", "walk_config"]
 

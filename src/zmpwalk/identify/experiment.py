@@ -20,17 +20,19 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
-from zmpwalk.config import Config
 from zmpwalk.gait.plan import FootstepPlanner
 from zmpwalk.identify.config import IdentifyConfig
 from zmpwalk.nao import kinematics
 from zmpwalk.nao.interface import Robot, SensorFrame
 from zmpwalk.nao.odometry import encoder_com_level, level_to_world_offset
 from zmpwalk.nao.whole_body import WholeBodyIK, pose_matrix
+
+if TYPE_CHECKING:  # the root configuration composes [identify]: named in annotations only
+    from zmpwalk.config import Config
 
 __all__ = [
     "Stance",

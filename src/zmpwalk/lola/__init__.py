@@ -1,4 +1,4 @@
-"""zmpwalk.lola: the real NAO v6 through LoLA, and the simulated NAO served the same way.
+"""zmpwalk.lola: the real NAO v6 through LoLA.
 
 - :mod:`zmpwalk.lola.protocol`: the wire format (896-byte sensor frames, actuator frames, the
   msgpack subset LoLA parses, LoLA's 25-joint order).
@@ -6,7 +6,8 @@
   kinematics), backend-free.
 - :mod:`zmpwalk.lola.safety`: joint and rate limits, blends, sitting posture, fall and start checks.
 - :mod:`zmpwalk.lola.robot`: :class:`~zmpwalk.lola.robot.LolaRobot`, the ``Robot`` backend.
-- :mod:`zmpwalk.lola.server`: ``zmpwalk lola-sim`` (needs ``mujoco``).
 
-Nothing here imports ``mujoco`` except the server. Deployment: docs/real-nao.md.
+Its section ``[lola]`` and its 12 ms period are :mod:`zmpwalk.config.lola`. Nothing here imports
+``mujoco``: the simulator served the same way (``zmpwalk lola-sim``) is
+:mod:`zmpwalk.sim.lola_server`. Deployment: docs/guide/real-nao.md.
 """

@@ -1,7 +1,7 @@
 """The real NAO v6 behind :class:`~zmpwalk.nao.interface.Robot`: a LoLA client.
 
 LoLA pushes a sensor frame every 12 ms on a Unix socket and expects one actuator frame back
-(``docs/lola-protocol.md``). The robot's frames are the clock: :meth:`step` sends
+(``docs/reference/lola-protocol.md``). The robot's frames are the clock: :meth:`step` sends
 the tick's command and blocks until the next frame arrives, so the walk engine runs at the
 robot's pace, not the computer's.
 
@@ -36,8 +36,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from zmpwalk.config.lola import DEFAULT_SOCKET, PERIOD, LolaConfig
 from zmpwalk.lola import safety
-from zmpwalk.lola.config import LolaConfig
 from zmpwalk.lola.frames import FrameBuilder
 from zmpwalk.lola.protocol import (
     FRAME_SIZE,
@@ -53,8 +53,6 @@ from zmpwalk.nao.interface import JointTargets, Robot, SensorFrame, stiffness_ar
 
 __all__ = ["LolaRobot", "LolaConnectionError", "DEFAULT_SOCKET", "PERIOD"]
 
-DEFAULT_SOCKET = "/tmp/robocup"
-PERIOD = 0.012
 _JOINT_INDEX = {n: i for i, n in enumerate(nao.JOINT_NAMES)}
 _LEDS = {"green": (0.0, 1.0, 0.0), "orange": (1.0, 0.4, 0.0), "yellow": (1.0, 1.0, 0.0),
          "red": (1.0, 0.0, 0.0), "off": (0.0, 0.0, 0.0)}  # fmt: skip

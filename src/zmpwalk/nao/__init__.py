@@ -12,6 +12,7 @@
 - :mod:`zmpwalk.nao.stabilizer`, :mod:`zmpwalk.nao.actuation`: the IMU ankle stabilizer and the
   actuation-error correction (section VI).
 - :mod:`zmpwalk.nao.posture`: default and crouched postures.
+- :mod:`zmpwalk.nao.disturbances`: pushes on the torso (what a backend that can push applies).
 
 Nothing here imports a simulator: the backends (:mod:`zmpwalk.sim.mujoco`, a real robot) sit
 beside this package.

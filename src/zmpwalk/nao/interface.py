@@ -27,7 +27,9 @@ import numpy as np
 
 from zmpwalk.nao import description as nao
 
-__all__ = ["Robot", "SensorFrame", "GroundTruth", "JointTargets", "stiffness_array"]
+__all__ = [
+    "Robot", "SensorFrame", "GroundTruth", "JointTargets", "SimulationUnstable", "stiffness_array",
+]  # fmt: skip
 
 JointTargets = Mapping[str, float] | np.ndarray
 
@@ -156,6 +158,20 @@ class GroundTruth:
     zmp_period: np.ndarray | None = None
 
 
+class SimulationUnstable(RuntimeError):
+    """The physics simulation diverged; its results from this tick on are meaningless.
+
+    What a simulated robot's :meth:`Robot.step` raises (the check:
+    :class:`zmpwalk.sim.health.PhysicsHealth`); a run records it as ``sim_unstable``.
+    ``time`` is the simulated time of the check [s], ``reason`` what was seen.
+    """
+
+    def __init__(self, time: float, reason: str):
+        self.time = float(time)
+        self.reason = reason
+        super().__init__(f"simulation unstable at t = {time:.3f} s: {reason}")
+
+
 class Robot(abc.ABC):
     """A NAO that runs at a fixed control period.
 
@@ -210,6 +226,12 @@ class Robot(abc.ABC):
     @abc.abstractmethod
     def step(self) -> None:
         """Advance one control period."""
+
+    def video_writer(self, path):
+        """A writer of this robot's video to ``path`` (``capture(robot)`` each tick, ``close()``);
+        only a simulator films itself."""
+        raise NotImplementedError(f"{type(self).__name__} has no camera (a video needs the "
+                                  "simulator)")  # fmt: skip
 
     def truth(self) -> GroundTruth:
         """Simulation-only ground truth of the current tick (only if :attr:`has_truth`)."""

@@ -23,6 +23,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from zmpwalk.nao.interface import SimulationUnstable
+
 __all__ = [
     "SimulationUnstable", "PhysicsHealth", "MAX_SPEED", "MAX_DISTANCE_M", "MAX_TORSO_JUMP_M",
 ]  # fmt: skip
@@ -30,18 +32,6 @@ __all__ = [
 MAX_SPEED = 1.0e3  # [m/s or rad/s] any generalised velocity beyond this is a blow-up
 MAX_DISTANCE_M = 1.0e3  # [m] a torso this far from the origin is a blow-up
 MAX_TORSO_JUMP_M = 0.5  # [m] per control period (50 m/s at 10 ms): a teleport
-
-
-class SimulationUnstable(RuntimeError):
-    """The physics simulation diverged; its results from this tick on are meaningless.
-
-    ``time`` is the simulated time of the check [s], ``reason`` what was seen.
-    """
-
-    def __init__(self, time: float, reason: str):
-        self.time = float(time)
-        self.reason = reason
-        super().__init__(f"simulation unstable at t = {time:.3f} s: {reason}")
 
 
 class PhysicsHealth:

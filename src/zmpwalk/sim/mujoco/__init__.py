@@ -3,9 +3,9 @@
 - :mod:`zmpwalk.sim.mujoco.robot`: :class:`MujocoNao`, the backend (physics, servos, truths).
 - :mod:`zmpwalk.sim.mujoco.mjcf`: the MJCF model generated from the NAO description.
 - :mod:`zmpwalk.sim.mujoco.sensors`: the sensor model (FSR delay, noise, per-foot bias).
-- :mod:`zmpwalk.sim.mujoco.disturbances`: pushes on the torso.
+- pushes on the torso are :mod:`zmpwalk.nao.disturbances` (backend-free).
 - :mod:`zmpwalk.sim.mujoco.video`: MP4 recording.
-- :mod:`zmpwalk.sim.mujoco.config`: the ``[robot]`` and ``[sensors]`` configuration sections.
+- the ``[robot]`` and ``[sensors]`` sections are :mod:`zmpwalk.config.sim` (backend-free).
 
 This is the only package that imports ``mujoco`` (install it with ``pip install zmpwalk[sim]``)
 and the only place that touches ``MUJOCO_GL``: importing it selects MuJoCo's headless EGL

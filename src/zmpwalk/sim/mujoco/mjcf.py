@@ -8,7 +8,7 @@ The model:
   carries ``RobotConfig.payload_kg`` more, as a point mass at its CoM;
 - ``RHipYawPitch`` slaved to ``LHipYawPitch`` by a joint equality (one physical motor) and a single
   actuator on ``LHipYawPitch``: 25 position servos (kp, kv, torque limit of
-  :class:`~zmpwalk.sim.mujoco.config.RobotConfig`) with armature = rotor inertia x gear ratio^2;
+  :class:`~zmpwalk.config.sim.RobotConfig`) with armature = rotor inertia x gear ratio^2;
 - primitive geometry only: B-Human's collision primitives as visual geoms (no contacts), and
   for each foot a collision box of the sole rectangle (``SOLE_SIZE``, centred at
   ``SOLE_OFFSET_IN_ANKLE``, bottom face on the sole plane): only feet touch the ground;
@@ -24,9 +24,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from zmpwalk.config.sim import RobotConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.sim.mujoco import require_mujoco
-from zmpwalk.sim.mujoco.config import RobotConfig
 
 mujoco = require_mujoco()
 

@@ -33,14 +33,14 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
+from zmpwalk.config.sim import RobotConfig, SensorConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.description import JOINT_INDEX
+from zmpwalk.nao.disturbances import Push
 from zmpwalk.nao.interface import GroundTruth, JointTargets, Robot, SensorFrame, stiffness_array
 from zmpwalk.nao.posture import crouch_posture
 from zmpwalk.sim.health import PhysicsHealth
 from zmpwalk.sim.mujoco import mjcf, require_mujoco
-from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
-from zmpwalk.sim.mujoco.disturbances import Push
 from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,
@@ -88,7 +88,7 @@ class MujocoNao(Robot):
         posture: initial joint angles (26,) in ``JOINT_NAMES`` order, also the initial servo
             targets; default: the crouch with the CoM 0.26 m high (:func:`crouch_posture`).
             The robot starts upright, both soles on z = 0, the feet's midpoint at the origin.
-        disturbances: pushes (:class:`~zmpwalk.sim.mujoco.disturbances.Push`) on the torso.
+        disturbances: pushes (:class:`~zmpwalk.nao.disturbances.Push`) on the torso.
         viewer: open ``mujoco.viewer`` (passive) if a display is available.
     """
 
@@ -384,6 +384,12 @@ class MujocoNao(Robot):
         return float(math.acos(min(1.0, max(-1.0, self.data.xmat[self._torso][8]))))
 
     # -------------------------------------------------------------- viewing
+    def video_writer(self, path):
+        """An MP4 of this robot at ``path`` (:class:`~zmpwalk.sim.mujoco.video.VideoWriter`)."""
+        from zmpwalk.sim.mujoco.video import VideoWriter
+
+        return VideoWriter(path)
+
     def render_frame(self, width: int = 640, height: int = 480) -> np.ndarray:
         """An RGB image (height, width, 3) from a camera following the torso (offscreen;
         set ``MUJOCO_GL=egl`` when headless; :class:`~zmpwalk.sim.mujoco.video.TorsoCamera`)."""

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
+from zmpwalk.config.sim import SensorConfig
 from zmpwalk.nao import description as nao
-from zmpwalk.sim.mujoco.config import SensorConfig
 
 __all__ = [
     "contact_cop",

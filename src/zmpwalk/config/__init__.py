@@ -1,6 +1,12 @@
 """The whole configuration of zmpwalk, loadable from a TOML file.
 
 Each concept owns its section (``zmpwalk.<package>.config``); :class:`Config` composes them.
+The sections of the layers that take the whole configuration live in this package, so that the
+root imports nothing above it and no backend: :mod:`zmpwalk.config.engine` (``[engine]``, the
+walk engine), :mod:`zmpwalk.config.sim` (``[robot]`` and ``[sensors]``, the simulated NAO's) and
+:mod:`zmpwalk.config.lola` (``[lola]``, the real NAO's). They are plain sections (nothing of
+``mujoco`` or of a socket): each backend reads its own, and its own control period
+(:mod:`zmpwalk.backends`).
 A TOML file holds the same tables (``[model]``, ``[preview]``, ``[lmpc]``, ...); keys it omits
 keep the paper's defaults, unknown keys and out-of-range values raise :class:`ConfigError`
 naming the key and what is allowed.
@@ -15,15 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from zmpwalk.balance.config import BalanceConfig, RepetitiveConfig, StiffnessConfig
+from zmpwalk.config.engine import EngineConfig
+from zmpwalk.config.lola import LolaConfig
+from zmpwalk.config.sim import RobotConfig, SensorConfig
 from zmpwalk.control.config import LMPCConfig, PreviewConfig
-from zmpwalk.engine.config import EngineConfig
 from zmpwalk.estimation.config import EstimationConfig
 from zmpwalk.gait.config import GaitConfig
 from zmpwalk.identify.config import IdentifyConfig
-from zmpwalk.lola.config import LolaConfig
 from zmpwalk.model.config import ModelConfig, PlantConfig
 from zmpwalk.settings import ConfigError, from_mapping, section, to_mapping
-from zmpwalk.sim.mujoco.config import RobotConfig, SensorConfig
 
 __all__ = ["Config", "ConfigError", "load_config", "config_from_mapping", "config_to_mapping"]
 

@@ -1,6 +1,10 @@
 """``zmpwalk lola-sim``: the MuJoCo NAO served as a LoLA robot on a Unix socket.
 
-The same wire format as the NAO v6 (``docs/lola-protocol.md``): one 896-byte
+The simulator speaking LoLA lives with the simulator: it drives :class:`MujocoNao` and speaks
+the wire format of :mod:`zmpwalk.lola.protocol`; the LoLA backend (:mod:`zmpwalk.lola`) imports
+nothing of it.
+
+The same wire format as the NAO v6 (``docs/reference/lola-protocol.md``): one 896-byte
 msgpack sensor frame per 12 ms (13 keys, LoLA's 25-joint order, FSR in kilograms, the
 accelerometer with LoLA's raw sign, i.e. the negated specific force; gyroscope as the IMU frame's
 rates; Angles = torso roll and pitch), one actuator frame back. What it models and what not:
@@ -34,6 +38,7 @@ import msgpack
 import numpy as np
 
 from zmpwalk.config import Config
+from zmpwalk.config.lola import PERIOD
 from zmpwalk.lola.frames import G, roll_pitch
 from zmpwalk.lola.protocol import (
     LOLA_JOINTS,
@@ -70,11 +75,11 @@ class LolaSimServer:
 
     def __init__(self, cfg: Config, path: str, lockstep: bool = False, battery: float = 1.0,
                  chest_press_at: float | None = None):  # fmt: skip
-        from zmpwalk.engine.walk import standing_posture
+        from zmpwalk.engine.stance import standing_posture
         from zmpwalk.nao.posture import crouch_posture
         from zmpwalk.sim.mujoco.robot import MujocoNao
 
-        if abs(cfg.robot.control_dt - 0.012) > 1e-12:
+        if abs(cfg.robot.control_dt - PERIOD) > 1e-12:
             raise ValueError(f"lola-sim runs at LoLA's 12 ms: robot.control_dt must be 0.012, "
                              f"got {cfg.robot.control_dt}")  # fmt: skip
         if not 0.0 <= battery <= 1.0:

@@ -1,6 +1,10 @@
-"""Configuration of the LoLA backend: connection, units, stiffness, safety (``[lola]``).
+"""Configuration of the LoLA backend: connection, units, stiffness, safety (``[lola]``), and
+its control period.
 
-Sources of the defaults: ``docs/lola-protocol.md`` (teams' public code). The
+Backend-free (no socket, no ``msgpack``): the root configuration composes it;
+:class:`~zmpwalk.lola.robot.LolaRobot` reads it.
+
+Sources of the defaults: ``docs/reference/lola-protocol.md`` (teams' public code). The
 watchdog deadline is Nao Devils' (resend the last command 8 ms after the frame when the
 controller has not answered); the sit-down after a run of missed frames follows Nao Devils
 (more than 10 dropped frames) and B-Human (sit down on a crash, then limp); the fall stiffness
@@ -10,6 +14,15 @@ follows HULKs (legs 0.3 then 0.2); the 2-2.4 s blends follow Nao Devils and B-Hu
 from __future__ import annotations
 
 from zmpwalk.settings import param, section
+
+__all__ = ["LolaConfig", "PERIOD", "DEFAULT_SOCKET"]
+
+PERIOD = 0.012
+"""LoLA's frame period on a NAO v6 [s] (83.3 Hz; docs/reference/lola-protocol.md): the LoLA
+backend's control period, fixed by the robot (every design is retimed to it)."""
+
+DEFAULT_SOCKET = "/tmp/robocup"
+"""LoLA's Unix socket on the robot."""
 
 
 @section
