@@ -24,7 +24,10 @@ import numpy as np
 
 from zmpwalk.bench.timing import Samples
 
-__all__ = ["bench_config", "time_engine_walk", "time_physics", "profile_engine"]
+__all__ = [
+    "bench_config", "time_engine_walk", "time_long_walk", "time_command_schedule",
+    "random_schedule", "time_physics", "profile_engine",
+]  # fmt: skip
 
 
 def bench_config(steps: int):
@@ -118,6 +121,94 @@ def time_engine_walk(
         solver=cfg.lmpc.solver,
     )
     return out
+
+
+def time_long_walk(steps: int, speed: float = 0.21) -> dict:
+    """One walk of ``steps`` steps at ``speed`` [m/s] (default gait, ideal sensors): the
+    engine tick over the whole walk, its changes of support included (the rolling plan keeps
+    them bounded: ``docs/design/tick.md``). Returns ``{"tick": Samples, "ticks", "stop",
+    "support_change": Samples}`` (the first single-support tick of each step)."""
+    cfg = bench_config(steps)
+    cfg = dataclasses.replace(cfg, engine=dataclasses.replace(cfg.engine, speed=float(speed)))
+    engine, robot, _ = _start(cfg)
+    out = {"tick": Samples(), "support_change": Samples()}
+    last = [0]
+
+    def on_tick(row, loop_ns):
+        ns = int(round(row.tick_us * 1000))
+        out["tick"].add(ns)
+        if row.phase != 0 and last[0] == 0:
+            out["support_change"].add(ns)
+        last[0] = row.phase
+
+    gc_guard = _collector()
+    with gc_guard:
+        out["stop"] = _walk(engine, robot, None, _each_tick(on_tick, gc_guard))
+    out["ticks"] = len(out["tick"])
+    robot.close()
+    return out
+
+
+def random_schedule(duration_s: float, seed: int = 0) -> list[tuple[float, tuple]]:
+    """A command every 1-4 s for ``duration_s`` [s] over the default gait's envelope (vx
+    -0.1..0.2 m/s, vy +-0.08 m/s, wz +-0.4 rad/s), each axis kept or zeroed at random; the
+    last row stops the walk."""
+    rng = np.random.default_rng(seed)
+    rows, t = [], 0.0
+    while t < duration_s:
+        keep = rng.random(3) < (0.9, 0.4, 0.4)
+        cmd = np.array([rng.uniform(-0.1, 0.2), rng.uniform(-0.08, 0.08), rng.uniform(-0.4, 0.4)])
+        rows.append((t, tuple(float(v) for v in np.where(keep, cmd, 0.0))))
+        t += float(rng.uniform(1.0, 4.0))
+    rows.append((float(duration_s), (0.0, 0.0, 0.0)))
+    return rows
+
+
+def time_command_schedule(duration_s: float, seed: int = 0) -> dict:
+    """An open-ended walk driven by :func:`random_schedule` (default gait, ideal sensors): the
+    engine tick while commands change as it walks. Returns ``{"tick": Samples, "ticks",
+    "stop", "commands"}``."""
+    from zmpwalk.engine.run import OPEN_ENDED_STEPS
+
+    cfg = bench_config(OPEN_ENDED_STEPS)
+    engine, robot, _ = _start(cfg)
+    engine.open_ended = True
+    schedule = random_schedule(duration_s, seed)
+    out = {"tick": Samples(), "commands": len(schedule)}
+    pending = list(schedule)
+
+    def on_tick(row, loop_ns):
+        out["tick"].add(int(round(row.tick_us * 1000)))
+        t = engine.ticks * engine.model.ts
+        while pending and pending[0][0] <= t:
+            _, cmd = pending.pop(0)
+            if pending:
+                engine.set_command(*cmd)
+            else:
+                engine.stop()
+
+    gc_guard = _collector()
+    with gc_guard:
+        out["stop"] = _walk(engine, robot, None, _each_tick(on_tick, gc_guard))
+    out["ticks"] = len(out["tick"])
+    robot.close()
+    return out
+
+
+def _collector():
+    from zmpwalk.engine.pauses import CollectorOutsideTicks
+
+    return CollectorOutsideTicks()
+
+
+def _each_tick(on_tick, gc_guard):
+    """``on_tick`` followed by the collector's slack-time work, as ``zmpwalk walk`` runs."""
+
+    def both(row, loop_ns):
+        on_tick(row, loop_ns)
+        gc_guard.between_ticks()
+
+    return both
 
 
 def time_physics(calls: int, warmup: int = 10) -> dict:

@@ -28,8 +28,15 @@ QP_SOLVERS = ("daqp", "daqp_model", "quadprog", "osqp")  # first: accuracy refer
 CONVENTIONAL_SOLVERS = ("daqp", "daqp_model", "quadprog")  # exact solvers only
 SIM_NAMES = (
     "engine.tick", "engine.controller", "sim.realtime_factor", "sim.physics_step",
-    "sim.physics_realtime_factor",
+    "sim.physics_realtime_factor", "engine.tick_long_walk", "engine.tick_support_change",
+    "engine.tick_command_schedule", "engine.tick_per_physics_step",
 )  # fmt: skip
+#: how much slower a core of the NAO v6's Intel Atom E3845 (Silvermont, 1.91 GHz, no turbo, no
+#: AVX) runs this code than a current desktop core: 6-7x on public single-thread scores of
+#: Silvermont parts (an estimate: no E3845 score and no run on a NAO yet; the project's notes,
+#: "The robot's clock"); the budget is LoLA's period, 12 ms
+NAO_SLOWDOWN = (6.0, 7.0)
+NAO_PERIOD_US = 12_000.0
 #: "a few microseconds" taken as at most this per call
 FEW_US = 5.0
 
@@ -49,6 +56,8 @@ class BenchSettings:
     engine_walks: int
     engine_max_ticks: int | None
     physics_calls: int
+    long_steps: int = 300  # the long walk of engine.tick_long_walk
+    schedule_s: float = 180.0  # the command schedule of engine.tick_command_schedule [s]
     quick: bool = False
 
 
@@ -60,7 +69,7 @@ FULL = BenchSettings(
 QUICK = BenchSettings(
     ticks=450, controller_passes=2, qp_passes=1, qp_stride=2, conventional_stride=6,
     conventional_passes=1, hard_calls=2, engine_steps=2, engine_walks=1, engine_max_ticks=120,
-    physics_calls=200, quick=True,
+    physics_calls=200, long_steps=12, schedule_s=8.0, quick=True,
 )  # fmt: skip
 
 
@@ -330,7 +339,77 @@ def _simulated_nao_rows(settings: BenchSettings, log) -> list[Row]:
         "sim.physics_realtime_factor", value=float(phy["realtime_factor"]),
         calls=len(phy["step"]), notes="simulated time / wall time of robot.step() alone",
     ))  # fmt: skip
+    rows += _long_walk_rows(settings, log, rows[0], rows[-2])
     return rows
+
+
+def _long_walk_rows(settings: BenchSettings, log, short: Row, physics: Row) -> list[Row]:
+    """The engine tick however long the walk: a long walk, its changes of support, a changing
+    command schedule, and the tick against the physics step of the same run."""
+    from zmpwalk.bench.engine import time_command_schedule, time_long_walk
+
+    log(f"walking {settings.long_steps} steps at 0.21 m/s (ideal sensors)")
+    long = time_long_walk(settings.long_steps)
+    log(f"  {long['stop']}")
+    log(f"walking a {settings.schedule_s:g} s random command schedule (ideal sensors)")
+    sched = time_command_schedule(settings.schedule_s)
+    log(f"  {sched['stop']}")
+    rows = [
+        summarize("engine.tick_long_walk", long["tick"].select(),
+                  f"tick_us over a whole walk of {settings.long_steps} steps at 0.21 m/s "
+                  f"(default gait, ideal sensors; {long['ticks']} ticks): {long['stop']}"),
+        summarize("engine.tick_support_change", long["support_change"].select(),
+                  "tick_us of the first single-support tick of each step of that walk (the "
+                  "re-anchoring on the measured foot)"),
+        summarize("engine.tick_command_schedule", sched["tick"].select(),
+                  f"tick_us over an open-ended walk of {settings.schedule_s:g} s, "
+                  f"{sched['commands']} random commands (a new one every 1-4 s, "
+                  f"zmpwalk.bench.engine.random_schedule): {sched['stop']}"),
+    ]  # fmt: skip
+    rows.append(Row(
+        "engine.tick_per_physics_step", value=short.median_us / physics.median_us,
+        calls=short.calls,
+        notes="median engine.tick / median sim.physics_step, measured in this run "
+        f"(p99: {short.p99_us / physics.median_us:.2f}x the physics step's median)",
+        extra={"p99_ratio": short.p99_us / physics.median_us},
+    ))  # fmt: skip
+    return rows
+
+
+def _long_walk_targets(rows: dict[str, Row]) -> list[dict]:
+    """Bounded ticks (a long walk and a command schedule against the short walk), the tick
+    against the physics step, and the budget on the NAO's CPU."""
+    names = ("engine.tick", "engine.tick_long_walk", "engine.tick_command_schedule",
+             "engine.tick_per_physics_step")  # fmt: skip
+    if not all(n in rows for n in names):
+        return []
+    short, ratio = rows["engine.tick"], rows["engine.tick_per_physics_step"]
+    out = []
+    for name in names[1:3]:
+        r = rows[name]
+        within = (abs(r.median_us / short.median_us - 1.0) <= 0.2
+                  and abs(r.p99_us / short.p99_us - 1.0) <= 0.2)  # fmt: skip
+        out.append(_target(
+            f"{name}: median and p99 within 20 % of the short walk's, max at most 5x its median",
+            f"median {r.median_us:.0f} us ({r.median_us / short.median_us:.2f}x), p99 "
+            f"{r.p99_us:.0f} us ({r.p99_us / short.p99_us:.2f}x), max {r.max_us:.0f} us "
+            f"({r.max_us / r.median_us:.1f}x its median)",
+            within and r.max_us <= 5.0 * r.median_us,
+        ))  # fmt: skip
+    p99_ratio = ratio.extra["p99_ratio"]
+    out.append(_target(
+        "engine tick: median at most 1.0x, p99 at most 2.5x the physics step (one run)",
+        f"median {ratio.value:.2f}x, p99 {p99_ratio:.2f}x", ratio.value <= 1.0 and p99_ratio <= 2.5,
+    ))  # fmt: skip
+    worst = max(rows[n].extra.get("p999_us", rows[n].p99_us) for n in names[:3])
+    lo, hi = NAO_SLOWDOWN
+    out.append(_target(
+        f"on the NAO's Atom E3845 (estimated {lo:g}-{hi:g}x slower per core): the worst p99.9 "
+        f"tick within LoLA's {NAO_PERIOD_US / 1e3:g} ms",
+        f"p99.9 {worst:.0f} us here, {worst * lo / 1e3:.1f}-{worst * hi / 1e3:.1f} ms there",
+        worst * hi <= NAO_PERIOD_US,
+    ))  # fmt: skip
+    return out
 
 
 def _target(text: str, measured: str, met: bool | None) -> dict:
@@ -463,6 +542,7 @@ def _simulated_nao_targets(rows: dict[str, Row], with_sim: bool) -> list[dict]:
             "simulated NAO at least 10x faster than real time: physics alone (robot.step())",
             f"{phy.value:.1f}x", phy.value >= 10.0,
         ))  # fmt: skip
+        out += _long_walk_targets(rows)
     else:
         out.append(_target("engine tick / real-time factor", "not measured (--skip-sim)", None))
     return out

@@ -79,7 +79,8 @@ class Row:
 
 
 def summarize(name: str, us: np.ndarray, notes: str = "", **extra) -> Row:
-    """Median, p99 and max [us] of the per-call durations ``us``; raises on an empty set."""
+    """Median, p99, p99.9 (``extra["p999_us"]``) and max [us] of the per-call durations
+    ``us``; raises on an empty set."""
     us = np.asarray(us, dtype=float)
     if len(us) == 0:
         raise ValueError(f"benchmark {name!r} has no timed calls")
@@ -90,7 +91,7 @@ def summarize(name: str, us: np.ndarray, notes: str = "", **extra) -> Row:
         max_us=float(np.max(us)),
         calls=int(len(us)),
         notes=notes,
-        extra=extra,
+        extra={"p999_us": float(np.percentile(us, 99.9)), **extra},
     )
 
 
