@@ -1,6 +1,6 @@
 """Walking where it is sent: pose accuracy, odometry, a target, random command schedules, the
-envelope (issue 13). Writes ``benchmarks/commands.json`` and a Markdown table on stdout (quoted
-in the README and docs/walking.md); every run's folder is kept under ``runs/commands/``.
+envelope. Writes ``benchmarks/commands.json`` and a Markdown table on stdout (quoted
+in docs/design/walking.md); every run's folder is kept under ``runs/commands/``.
 Defaults, realistic sensors, three sensor seeds; about 8 minutes on 2 cores, one process::
 
     .venv/bin/python benchmarks/commands.py [--seeds 0 1 2] [--only NAME ...]

@@ -18,7 +18,7 @@ Writes ``--out`` (JSON, as it goes) and a Markdown table on stdout::
     .venv/bin/python benchmarks/executable.py [--seeds 0 1 2] [--set engine.rate_limit='"leg"']
         [--only 0.21] [--steps 30] [--label "leg limit: "] [--append] [--out F] [--table]
 
-(``benchmarks/executable.json`` holds the runs quoted in docs/walking.md, "Executable
+(``benchmarks/executable.json`` holds the runs quoted in docs/design/walking.md, "Executable
 commands"; the ``offset jump`` column is only meaningful with ``engine.rate_limit = "off"``: the
 engine's limiter's lag counts in it otherwise.)
 """

@@ -1,4 +1,4 @@
-"""Markdown tables of a push campaign's ``summary.json`` (quoted in docs/campaigns.md, README).
+"""Markdown tables of a push campaign's ``summary.json`` (quoted in docs/guide/campaigns.md).
 
 Run the campaign first (benchmarks/push_campaign.toml; about 1872 runs), then::
 

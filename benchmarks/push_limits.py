@@ -15,7 +15,7 @@ support). Two bounds of the 0.1 s push that the CoP at that edge can still stop,
   ``pushes.py`` pushes: 8.5 cm above the robot's CoM here): it falls if the CoM passes over the
   edge (integrated, 0.1 ms steps).
 
-Neither counts the CoP's lag behind the command (~40-50 ms: about 0.75 x, walking-anchors.md),
+Neither counts the CoP's lag behind the command (~40-50 ms: about 0.75 x),
 the servos' compliance or what a step could add; a pushed walk that survives more than a bound
 used something else (the step, the other foot). Pushes away from the support foot can be
 caught by the swing foot's step; their bound is printed for completeness. Writes

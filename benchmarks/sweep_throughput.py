@@ -9,7 +9,7 @@ benchmarks/push_campaign.toml) and runs the same runs three ways, each into a fr
   worker processes (cluster start-up and shutdown included).
 
 Also times a LocalCluster start-up and shutdown alone. Writes ``benchmarks/sweep_throughput.json``
-and prints a Markdown table (quoted in docs/campaigns.md)::
+and prints a Markdown table (quoted in docs/guide/campaigns.md)::
 
     .venv/bin/python benchmarks/sweep_throughput.py [--runs 16]
 """

@@ -1,8 +1,9 @@
-"""Walking outcomes of the simulated NAO: the issue's acceptance walks and the estimation ablation.
+"""Walking outcomes of the simulated NAO: the acceptance walks and the estimation ablation.
 
 Runs every case with the default configuration (realistic sensors: FSR delay 50 ms, noise,
 per-foot ZMP bias) over several sensor-noise seeds, and writes ``benchmarks/walks.json`` plus a
-Markdown table on stdout (quoted in the README and docs/walking.md). Each run's folder is kept
+Markdown table on stdout (quoted in the README and docs/design/walking.md). Each run's folder
+is kept
 under ``runs/walks/<case>-seed<N>`` (two processes with different ``--only`` do not share
 one). About 25 minutes on 2 cores (``--only`` runs a subset)::
 
@@ -109,7 +110,8 @@ CASES = [
 ]
 
 # The paper's closed loop made to walk: the estimate fed back in full, the command propagated
-# from it (A x_est + b u) and the balance stabilizer on the support ankle (docs/walking.md).
+# from it (A x_est + b u) and the balance stabilizer on the support ankle
+# (docs/design/walking.md, "The paper's loop").
 PAPER_LOOP = {
     "anchor_on_odometry": False,  # as configs/paper-loop.toml: re-anchored, these walks fell
     "feedback_gain": 1.0,

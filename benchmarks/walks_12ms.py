@@ -2,7 +2,7 @@
 
 Every design at 12 ms is :func:`zmpwalk.engine.period.retime` of the defaults (the same as
 ``configs/nao-v6-12ms.toml``). Writes ``benchmarks/walks_12ms.json`` and a Markdown table on
-stdout (quoted in docs/real-nao.md); run folders under ``runs/walks_12ms/``. About 2 minutes on
+stdout (in docs/guide/real-nao.md); run folders under ``runs/walks_12ms/``. About 2 minutes on
 2 cores::
 
     .venv/bin/python benchmarks/walks_12ms.py [--seeds 0 1 2]
