@@ -1,7 +1,8 @@
 """Configuration of the balance layer (``[balance]``; :mod:`zmpwalk.balance`).
 
 The layer sits between the predictive controller's planned CoM and the joint targets. Its
-defaults were chosen on the simulated NAO (docs/walking.md, "Balance layer"); the plant it is
+defaults were chosen on the simulated NAO (docs/design/balance.md, which defines the equation
+labels B1-B5, S1-S3, T4, R1-R5, K1-K4 used below); the plant it is
 designed on is the ``[plant]`` section (its mean lag per axis, ``PlantConfig.lag_s``, sets the
 capture-point gain).
 """
@@ -30,7 +31,7 @@ class BalanceConfig:
         doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
         "measured split after touch-down to the planned one at lift-off (no jump at the "
         "changes of support; ~1 mm closer in y on flat ground, but a fall on rough ground at "
-        "0.21 m/s: docs/walking.md, \"Executable commands\")",
+        "0.21 m/s: docs/design/walking.md, \"Executable commands\")",
     )  # fmt: skip
     dcm_damping: float = param(
         1.0, gt=0.05, le=5.0,
@@ -99,18 +100,16 @@ class BalanceConfig:
         (0.01, 0.02), ge=0.0, le=0.3,
         doc="touchdown rule: step when the capture-point deviation exceeds what the support "
         "ankle can hold by this much (x, y) [m] (30-step walks on rough ground reach up to "
-        "21 mm in x and 14 mm in y on their own; x 0.025 until the eighth round: a push in "
-        "the swing's second half then stepped only after step_freeze, docs/walking.md \"A "
-        "landing that relaxes\")",
+        "21 mm in x and 14 mm in y on their own; docs/design/balance.md, \"Push recovery by "
+        "stepping\")",
     )  # fmt: skip
     step_lead_s: tuple[float, float] = param(
         (0.0, 0.04), ge=0.0, le=0.2,
         doc="touchdown rule: from step_lead_phase of the swing on, the trigger compares the "
         "deviation this far ahead (x, y) [s], extrapolated at its measured rate while it grows "
         "(a push still acting) and not towards the support foot, with step_excess (0: the "
-        "deviation now; y 0.04 since the ninth round: a push in the swing's second half "
-        "crossed the trigger only after step_freeze, docs/walking.md \"A trigger that looks "
-        "ahead\")",
+        "deviation now; a push in the swing's second half then crosses the trigger before "
+        "step_freeze; eq. S3 of docs/design/balance.md)",
     )  # fmt: skip
     step_lead_phase: float = param(
         0.5, ge=0.0, le=1.0,
@@ -134,14 +133,14 @@ class BalanceConfig:
         doc="touchdown rule: the landing correction follows what the deviation at touchdown "
         "still needs, low-passed with this time constant [s], never beyond the largest "
         "correction of the swing; a larger one moves it at once (0: the largest correction is "
-        "held until the foot lands; docs/walking.md, \"A landing that relaxes\")",
+        "held until the foot lands; docs/design/balance.md, \"Push recovery by stepping\")",
     )  # fmt: skip
     push_hold_s: float = param(
         0.3, ge=0.0, le=5.0,
         doc="after the step rule stepped, the predictive controller gets no sensed ZMP error for "
         "this long [s] (preview's inverse system would shift the ZMP against the ankle that "
-        "resists the push; 0 = off; 0.3: preview's mid-swing sagittal pushes, docs/walking.md "
-        "\"An inward ZMP reference\")",
+        "resists the push; 0 = off; 0.3: preview's mid-swing sagittal pushes; "
+        "docs/design/balance.md)",
     )
     landing_replan: str = param(
         "off", choices=("off", "offset", "estimate"),
@@ -169,7 +168,7 @@ class BalanceConfig:
         "it outward); 'early' lands the swing foot as early as allowed for the other foot's "
         "outward step (the two-step recovery); 'auto': hold, except under the Laguerre LMPCs "
         "with hold_planner = 'own' (their plan cannot stay on a lengthened single support: "
-        "early; docs/walking.md, \"Pushes towards the support foot\")",
+        "early; docs/design/balance.md, \"Step timing\")",
     )  # fmt: skip
     hold_planner: str = param(
         "preview", choices=("preview", "own"),
@@ -187,7 +186,7 @@ class BalanceConfig:
         "y", choices=("x", "y", "xy"),
         doc="step timing: the axes whose capture-point deviation may re-time a swing (with "
         "the gyro damping the ankles and the landing place catch the sagittal pushes; "
-        "docs/walking.md, \"Step timing\")",
+        "docs/design/balance.md, \"Step timing\")",
     )  # fmt: skip
     timing_excess: float = param(
         0.03, ge=0.0, le=0.3,

@@ -1,4 +1,5 @@
-"""Design maths of the balance layer: pure, stateless functions (docs/walking.md, "Balance layer").
+"""Design maths of the balance layer: pure, stateless functions (equations B1-B5 of
+docs/design/balance.md).
 
 Notation: per horizontal axis the CoM state is ``x = [c, c_dot, c_ddot]`` (the paper's eq. 1),
 the cart-table ZMP ``p = c - (h/g) c_ddot`` (eq. 3), ``omega = sqrt(g/h)``.

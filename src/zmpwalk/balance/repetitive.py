@@ -1,5 +1,6 @@
 """Repetitive ZMP correction: learn, step by step, the commanded-CoM offset that cancels the
-walk's repeatable ZMP error (equations R1-R5; docs/walking.md, "Repetitive correction").
+walk's repeatable ZMP error (equations R1-R5 of
+docs/design/balance.md, "Repetitive correction").
 
 On the compliant robot most of the ZMP tracking error repeats from step to step: it is the
 robot's own response to the planned motion (the compliance mode, the swing leg), the same in

@@ -1,6 +1,6 @@
 """Push recovery by stepping: an early capture-point deviation and where the next foot must land.
 
-Three parts (docs/walking.md, "Balance layer", "Pushes"):
+Three parts (equations S1-S3 of docs/design/balance.md, "Push recovery by stepping"):
 
 - :class:`EncoderCapturePoint`: the capture-point deviation ``e = xi - xi_cmd`` (B1) from the
   encoder CoM (eq. 11, legged odometry) and its velocity by a two-tick difference, without the

@@ -2,8 +2,9 @@
 
 The balance layer's load feedforward (eq. B5, ``q_des - J^T f / kp``) needs the servos'
 position gain ``kp``: a robot twice as stiff as assumed gets twice the pre-deflection it needs,
-and the over-compensation shows as a lateral ZMP error of 25-30 mm (docs/walking.md,
-"Stiff and soft servos"). The gain is read from the walk itself. A position servo holding a
+and the over-compensation shows as a lateral ZMP error of 25-30 mm (docs/design/balance.md,
+"Stiff and soft servos", equations K1-K4). The gain is read from the walk itself. A position
+servo holding a
 load torque ``tau`` (the moment of the ground force about the joint, eq. B4) settles where
 
     q_meas(k) - q_cmd(k - 1) = c tau(k) - c_v q_dot(k),     c = 1 / kp, c_v = kv / kp   (K1)

@@ -4,10 +4,11 @@ The touchdown rule (:mod:`zmpwalk.balance.stepping`, S1-S2) moves the landing po
 capture-point deviation expected at touchdown. That deviation grows with ``exp(omega t)`` while
 the ankle is saturated, the landing may move only within NAO's step limits, and the foot must
 get there: a late touchdown asks for more than the limits give, an early one for more foot
-speed than the servos have. Quicker steps help more than longer ones
-(``/work/shared/notes/walking-anchors.md``); capture-point stepping in the field (Khadiv et al.
+speed than the servos have. Quicker steps help more than longer ones; capture-point stepping
+in the field (Khadiv et al.
 2016, the RoboCup SPL engines) adapts the timing as well as the place. For a touchdown
-``t = n ts`` from now (:func:`choose_touchdown`, T4), per axis with ``e`` the deviation now,
+``t = n ts`` from now (:func:`choose_touchdown`, T4 of docs/design/balance.md, "Step
+timing"), per axis with ``e`` the deviation now,
 ``r`` what the ankle holds (:func:`~zmpwalk.balance.stepping.ankle_reach`), ``a`` what the
 next ankle absorbs (``step_margin``):
 

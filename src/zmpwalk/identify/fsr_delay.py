@@ -2,7 +2,8 @@
 
 The estimator's delay filter and the repetitive correction are designed for the FSR delay
 ``estimation.fsr_delay_samples``; a design 40-50 ms off the robot's delay makes the walk fall
-(docs/walking.md, "The FSR delay the estimator assumes"), and a real NAO's delay through LoLA is
+(docs/design/walking.md, "The FSR delay the estimator assumes"; equations D1-D2 of
+docs/design/identification.md), and a real NAO's delay through LoLA is
 not documented. The identification's steps and chirp move the standing robot's CoM; the ZMP
 that motion makes is, on the cart-table model (eq. 3),
 

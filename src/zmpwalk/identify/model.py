@@ -1,7 +1,7 @@
 """The commanded-to-real CoM model of ``[plant]``: a fast part beside a second-order mode, behind
 a pure delay.
 
-Continuous time, per axis (eq. P1)::
+Continuous time, per axis (eq. P1 of docs/design/identification.md)::
 
     c(s) = K [ a / (T_f s + 1) + (1 - a) w^2 / (s^2 + 2 z w s + w^2) ] e^{-s tau} c_cmd(s)
 
@@ -37,7 +37,7 @@ class SecondOrderDelay:
     The ``[plant]`` keys are all but ``lead_s``: ``mode_hz, damping, dc_gain, delay_s`` and the
     fast part ``fast_share`` (``a``), ``fast_lag_s`` (``T_f``); ``fast_share = 0`` (the default)
     is the plain mode. ``lead_s`` (a zero on the mode, default 0) is an alternative extension
-    ``zmpwalk identify`` also fits and reports (docs/walking.md, "Identifying the robot")."""
+    ``zmpwalk identify`` also fits and reports (docs/design/identification.md)."""
 
     mode_hz: float
     damping: float

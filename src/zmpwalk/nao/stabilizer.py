@@ -2,7 +2,9 @@
 
 The simulated NAO's CoM follows the commanded one through the compliant ankle servos: the body
 leans on them like an inverted pendulum on a torsion spring, a ~1.7 Hz mode with damping ~0.2
-(docs/walking.md, "Findings"). Walk engines of real NAOs damp it with gyro feedback on the
+(docs/design/walking.md, "The paper's loop"; the gyro damping of the default walk:
+docs/design/balance.md, "Gyro damping on the support ankle"). Walk engines of real NAOs damp
+it with gyro feedback on the
 ankles (e.g. B-Human's walk). Here the commanded ankle pitch and roll angles get
 
     d_pitch = k_gyro_pitch * w_y + k_tilt_pitch * (theta_pitch - theta_pitch_ref)
