@@ -52,7 +52,7 @@ def convex_hull(points) -> np.ndarray:
 
     Collinear and repeated points are dropped; fewer than three distinct points come back as
     they are (sorted). ``scipy.spatial.ConvexHull`` gives the same vertices but costs about 4x as
-    much on the 4-8 sole corners hulled here every tick (docs/benchmarks.md).
+    much on the 4-8 sole corners hulled here every tick (docs/guide/benchmarks.md).
     """
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float).reshape(-1, 2)})
     if len(pts) <= 2:

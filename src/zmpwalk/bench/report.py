@@ -47,7 +47,7 @@ def format_table(report: dict, notes: bool = True) -> str:
 
 
 def format_markdown(report: dict) -> str:
-    """The results as a Markdown table (for ``docs/benchmarks.md``), then the targets."""
+    """The results as a Markdown table (for ``docs/guide/benchmarks.md``), then the targets."""
     period = report.get("control_period_us", 10_000.0)
     lines = [
         "| name | median [us] | p99 [us] | max [us] | calls | median / 10 ms | p99 / 10 ms |",

@@ -1,4 +1,4 @@
-"""Campaigns of many walks: ``zmpwalk sweep`` (docs/campaigns.md).
+"""Campaigns of many walks: ``zmpwalk sweep`` (docs/guide/campaigns.md).
 
 - :mod:`~zmpwalk.campaign.spec`: the spec file (axes over config keys, pushes, sampling) and
   its runs, each with a stable run key;

@@ -1,6 +1,6 @@
 """Campaign specs: a TOML file naming a base configuration, axes over config keys and pushes.
 
-The format (docs/campaigns.md)::
+The format (docs/guide/campaigns.md)::
 
     config = "base.toml"            # optional, relative to the spec
     [axes]                          # any config key "section.key"

@@ -1,4 +1,4 @@
-"""Axis values of a campaign spec: lists, ranges and random draws (docs/campaigns.md).
+"""Axis values of a campaign spec: lists, ranges and random draws (docs/guide/campaigns.md).
 
 An axis is written as one of
 

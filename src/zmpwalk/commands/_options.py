@@ -61,7 +61,8 @@ def add_robot_option(p: argparse.ArgumentParser) -> None:
         default="sim",
         metavar="sim|lola[:PATH]",
         help="the simulated NAO (default) or a NAO v6 through LoLA's socket PATH "
-        "(default /tmp/robocup; zmpwalk lola-sim serves the simulator there); docs/real-nao.md",
+        "(default /tmp/robocup; zmpwalk lola-sim serves the simulator there); "
+        "docs/guide/real-nao.md",
     )
 
 

@@ -2,7 +2,7 @@
 and the closed loop in one run, print a table (with each figure's fraction of the 10 ms control
 period and the targets met or missed) and optionally write the results as JSON.
 
-See ``docs/benchmarks.md`` for the method and the figures measured on the project's machine.
+See ``docs/guide/benchmarks.md`` for the method and the figures measured on the project's machine.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", help="also write the results to FILE (JSON)")
     p.add_argument("--no-notes", action="store_true", help="print the table without the notes")
     p.add_argument("--markdown", action="store_true",
-                   help="print the table and the targets as Markdown (for docs/benchmarks.md)")
+                   help="print the table and the targets as Markdown "
+                   "(for docs/guide/benchmarks.md)")
     p.set_defaults(func=run)
 
 

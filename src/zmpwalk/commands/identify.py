@@ -66,7 +66,7 @@ def _describe(cfg: Config, robot_name: str, backend_name: str) -> list[str]:
     return [
         f"zmpwalk identify --robot {robot_name}, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC",
         what,
-        "scalar keys: forward axis (x); _y keys: lateral axis (docs/walking.md)",
+        "scalar keys: forward axis (x); _y keys: lateral axis (docs/design/identification.md)",
     ]
 
 

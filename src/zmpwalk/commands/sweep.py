@@ -1,6 +1,6 @@
 """``zmpwalk sweep SPEC.toml --out DIR``: a campaign of walks on a Dask cluster.
 
-The spec (docs/campaigns.md) names a base configuration, axes over config keys and pushes;
+The spec (docs/guide/campaigns.md) names a base configuration, axes over config keys and pushes;
 every combination (or N random samples) is one run. Rows go to ``DIR/results.parquet`` as runs
 finish; the same command on the same DIR runs only what is missing. Reports (``summary.json``
 and the plots) are written at the end. The work is in :mod:`zmpwalk.campaign`.
@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep",
         help="run a campaign of walks (axes over config keys, pushes) on a Dask cluster",
-        description="Run every walk of a campaign spec (docs/campaigns.md) as a Dask task, "
+        description="Run every walk of a campaign spec (docs/guide/campaigns.md) as a Dask task, "
         "append one row per run to DIR/results.parquet as they finish, and write "
         "DIR/summary.json and the push-survival and tracking plots. Re-running the same "
         "command on the same DIR runs only the missing runs.",

@@ -12,7 +12,8 @@ commanded CoM state is formed: ``"model"`` integrates the jerk into a model stat
 (``x_cmd <- A x_cmd + b u``), ``"controlled"`` propagates the state the controller acted on
 (``x_cmd <- A x_ctrl + b u``; with gain 1 the paper's ``A x_est + b u``). ``stabilizer_*``: the IMU
 damping loop on the support ankle (:mod:`zmpwalk.nao.stabilizer`). Why the defaults are what they
-are, with the measurements behind them: docs/walking.md ("Choices made to walk", "Findings").
+are, with the measurements behind them: docs/design/walking.md ("The defaults and their
+reasons", "The paper's loop").
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ class EngineConfig:
         ge=-1.0,
         le=1.0,
         doc="balance stabilizer: ankle (pitch, roll) per torso gyro rate [rad per rad/s] (0 = off; "
-        "the default damps the compliance mode: docs/walking.md, \"Gyro damping\")",
+        "the default damps the compliance mode: docs/design/balance.md, \"Gyro damping on the "
+        "support ankle\")",
     )
     stabilizer_tilt: tuple[float, float] = param(
         (0.0, 0.0),
@@ -77,7 +79,7 @@ class EngineConfig:
         (0.0, 0.2), ge=0.0, le=0.5,
         doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
-        "one tick at that end; (0, 0) is the engine before; docs/walking.md, \"Executable "
+        "one tick at that end; (0, 0) is the engine before; docs/design/walking.md, \"Executable "
         "commands\": the touch-down blend took y RMSE from 17.6 to 11.9 mm at 0.14 m/s)",
     )  # fmt: skip
     rate_limit: str = param(

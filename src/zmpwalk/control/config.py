@@ -31,7 +31,8 @@ class PreviewConfig:
 
 @section
 class LMPCConfig:
-    """Linear MPC on a Laguerre basis (eqs. 13-31); defaults and the stable range: docs/lmpc.md."""
+    """Linear MPC on a Laguerre basis (eqs. 13-31); defaults and the stable range:
+    docs/design/lmpc.md."""
 
     horizon: int = param(100, ge=1, le=1000, doc="prediction horizon Np [samples] (paper: 100)")
     n: int = param(15, ge=1, le=200, doc="number N of Laguerre functions per axis (paper: 15)")
@@ -40,7 +41,7 @@ class LMPCConfig:
         1e-5,
         gt=0.0,
         doc="weight R_L (times identity) on the Laguerre coefficients; with Np=100, N=15, "
-        "alpha=0.8 the nominal closed loop is unstable below ~4e-7 (docs/lmpc.md)",
+        "alpha=0.8 the nominal closed loop is unstable below ~4e-7 (docs/design/lmpc.md)",
     )
     solver: str = param(
         "exact", choices=("exact", "penalty"), doc="QP solver of the constrained LMPC"
@@ -56,5 +57,5 @@ class LMPCConfig:
         ge=1,
         le=1000000,
         doc="penalty method: iteration cap per QP (Algorithm 1); reaching it falls back to the "
-        "relaxed rectangle solved by daqp (the walk of docs/lmpc.md needs at most ~740)",
+        "relaxed rectangle solved by daqp (the walk of docs/design/lmpc.md needs at most ~740)",
     )

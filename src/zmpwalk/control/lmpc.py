@@ -18,7 +18,7 @@ Closed-loop stability. With a constant reference the nominal closed loop is
 ``x_e(k+1) = (A_e - b_e k_x^T) x_e(k)`` where ``k_x^T = L(0)^T (Phi^T Phi + R_L)^-1 Phi^T T``.
 Too small a weight ``r`` with a short or fast-decaying basis makes its spectral radius exceed 1
 (the finite-horizon law with nearly free coefficients drives the ZMP onto the reference by
-accelerating the CoM away); the constructor rejects such settings. See ``docs/lmpc.md``.
+accelerating the CoM away); the constructor rejects such settings. See ``docs/design/lmpc.md``.
 """
 
 from __future__ import annotations
@@ -43,12 +43,12 @@ __all__ = [
 ]
 
 #: Default weight R_L (times identity) on the Laguerre coefficients; chosen by the stability and
-#: tracking study in docs/lmpc.md (also ``LMPCConfig.r``).
+#: tracking study in docs/design/lmpc.md (also ``LMPCConfig.r``).
 DEFAULT_R = 1e-5
 
 #: A closed loop whose spectral radius reaches this is rejected as not (robustly) stable.
 STABILITY_LIMIT = 1.0 - 1e-9
-LARGE_R = 1e-3  # above this a failing stability check means r is too large (docs/lmpc.md)
+LARGE_R = 1e-3  # above this a failing stability check means r is too large (docs/design/lmpc.md)
 
 
 def validate_model(model) -> None:
@@ -202,8 +202,8 @@ class LaguerreMPC:
             raise ValueError(
                 f"r={self.r:g}, alpha={self.alpha:g}, n={self.n}, horizon={self.horizon} give an "
                 f"unstable closed loop on the nominal model (spectral radius "
-                f"{self.spectral_radius:.6f} >= 1): {advice} (see docs/lmpc.md for the stable "
-                "range)"
+                f"{self.spectral_radius:.6f} >= 1): {advice} (see docs/design/lmpc.md for the "
+                "stable range)"
             )
         # Delta u = kz . zref[1:] - kdx . (x - x_prev) - kzz * c . x
         #         = kz . zref[1:] - k_now . x + kdx . x_prev

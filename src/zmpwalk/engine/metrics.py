@@ -31,7 +31,7 @@ before the fall time, all rows if the robot did not fall):
   once per control period (:func:`period_tracking`): the log's ``zmp_true`` is the ZMP at the
   end of each period, one fixed phase of it, while within a period the ZMP ramps and rings
   after each joint-target step (by +-4 mm on the default robot, +-15 mm in x with
-  ``robot.servo_kp = 200``: docs/walking.md "Sampled and continuous ZMP"). Per period: the
+  ``robot.servo_kp = 200``: docs/design/walking.md "Sampled and continuous ZMP"). Per period: the
   backend's ZMP at every physics step (``GroundTruth.zmp_period``, logged as
   ``zmp_period_mean/std/ramp``), trapezoid-integrated, against the reference interpolated
   linearly across the period. ``zmp_rmse_period_mean_m``: the RMSE of the period's mean ZMP
@@ -50,7 +50,7 @@ before the fall time, all rows if the robot did not fall):
   load-weighted foot biases), and ``bias_error_m`` the larger per-axis difference of the two
   (present when the log has ``bias_true_x/y``). The estimate also absorbs whatever the
   cart-table model gets wrong about the robot's ZMP, so a walk's ``bias_error_m`` is not the
-  estimator's error alone (docs/estimation.md).
+  estimator's error alone (docs/design/estimation.md).
 - ``engine_tick_us`` {median, p99, p999, max} and ``deadline_misses`` (ticks whose engine work took
   longer than the control period ``ts``);
 - ``controller_step_us`` {median, p99} / ``engine_tick_us``: wall time of the controller step and

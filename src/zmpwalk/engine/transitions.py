@@ -1,4 +1,4 @@
-"""Continuous commands across changes of support (docs/walking.md, "Executable commands").
+"""Continuous commands across changes of support (docs/design/walking.md, "Executable commands").
 
 Two things used to switch in one tick when a foot lifted off or touched down:
 

@@ -9,7 +9,7 @@ simulated NAO a 0.06 s double support walked 0.21 m/s reliably where 0.08-0.10 s
 over three sensor seeds). At the
 paper's top speed of 0.21 m/s the feet are then 0.21 * 0.36 = 0.0756 m apart in x, inside NAO's
 0.08 m limit and well short of the 0.105 m steps that drove the hip pitch to its limit at a CoM
-height of 0.26 m (docs/walking.md). NAO's own walk uses step periods of
+height of 0.26 m (docs/design/walking.md). NAO's own walk uses step periods of
 0.42-0.6 s; the shorter period is what makes 0.21 m/s possible with short steps.
 
 Limits. A footstep is the planar pose of the SOLE CENTRE (the centre of the 0.157 x 0.088 m sole
@@ -90,7 +90,8 @@ class GaitConfig:
         ge=0.0,
         le=3.0,
         doc="max turn rate command wz [rad/s]: the fastest turn the default walk survives "
-        "(docs/walking.md; the step limit alone would allow max_step_theta / (2 step period))",
+        "(docs/design/walking.md; the step limit alone would allow max_step_theta / "
+        "(2 step period))",
     )
     sole_gap: float = param(
         0.005, ge=0.0, le=0.05, doc="min clearance between the two sole rectangles [m]"
@@ -104,7 +105,7 @@ class GaitConfig:
         le=0.04,
         doc="reference ZMP inward of the sole centre (toward the other foot) [m]: the CoM then "
         "sways less towards the support foot's outer edge (pushes towards the support foot; "
-        "docs/walking.md, \"An inward ZMP reference\")",
+        "docs/design/balance.md, \"The reference ZMP 10 mm inward\")",
     )
     # --- swing foot (section V) ---------------------------------------------------------------
     swing_height: float = param(
@@ -123,7 +124,7 @@ class GaitConfig:
         (1.0, 0.0, 1.0), ge=0.0, le=1.0,
         doc="how far the plan's support foot is moved onto the measured one at each change of "
         "support: (forward, lateral, yaw); 0 keeps the plan's pose on that axis (lateral 1 made "
-        "sideways walks track 52 mm RMS instead of 23, docs/walking.md)",
+        "sideways walks track 52 mm RMS instead of 23, docs/design/walking.md)",
     )  # fmt: skip
     anchored: bool = param(
         True,
@@ -132,13 +133,13 @@ class GaitConfig:
     fast_anchored: bool = param(
         False,
         doc="the fast gait re-anchors too (off: at 0.30 m/s its 0.04 s double support ends "
-        "before the landing foot is down and anchored walks fell 3/3; docs/walking.md)",
+        "before the landing foot is down and anchored walks fell 3/3; docs/design/walking.md)",
     )
     anchor_gate_m: float = param(
         0.06, gt=0.0, le=0.5,
         doc="a measured support foot farther than this from the plan is not trusted (a foot "
         "not yet down at the change of support): the plan keeps it and odometry assumes it [m] "
-        "(a pushed step landing 3-6 cm short is trusted: docs/walking.md, \"Pushes towards "
+        "(a pushed step landing 3-6 cm short is trusted: docs/design/balance.md, \"Step timing\" "
         "the support foot\")",
     )  # fmt: skip
     anchor_gate_rad: float = param(

@@ -7,9 +7,9 @@ steps: the *fast gait* (``fast_single_support_s`` 0.18 s + ``fast_double_support
 feet up to ``fast_max_feet_separation`` 0.18 m apart and ``fast_max_step_theta`` 0.45 rad)
 reaches the envelope caps (``max_speed_x`` 0.30, ``max_speed_x_backward`` 0.10, ``max_speed_y``
 0.15 m/s, ``max_turn`` 1.0 rad/s), which are what the simulated NAO was measured to walk
-(docs/walking.md). The timing is chosen once per walk, before it starts, from the commands known
-then (a schedule, a target, the command line): a walk whose commands fit the default timing walks
-exactly as before; a walk that may get any command (a keyboard, ``live=True``) takes the fast
+(docs/design/walking.md). The timing is chosen once per walk, before it starts, from the commands
+known then (a schedule, a target, the command line): a walk whose commands fit the default timing
+walks exactly as before; a walk that may get any command (a keyboard, ``live=True``) takes the fast
 gait.
 """
 

@@ -175,7 +175,7 @@ def command_limits(cfg: GaitConfig) -> dict[str, float]:
     ``|vy| <= (max_feet_separation - feet_separation) / (2 T)``,
     ``|wz| <= min(max_step_theta / (2 T), max_turn_rate)`` (the rate the walk survives), each
     also capped by the envelope (``max_speed_x``, ``max_speed_x_backward``, ``max_speed_y``,
-    ``max_turn``: what the simulated NAO was measured to walk, docs/walking.md).
+    ``max_turn``: what the simulated NAO was measured to walk, docs/design/walking.md).
     """
     period = cfg.step_period_s
     return {

@@ -11,7 +11,7 @@ __all__ = ["start_ramp", "stop_ramp", "stop_factor"]
 def start_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
     """The per-step commands of a walk from standing with its first ``n`` steps ramped up:
     step ``j < n`` follows ``(j + 1) / (n + 1)`` of its command (smaller first steps: the
-    robot's start-up transient is smaller; docs/walking.md, "Repetitive correction")."""
+    robot's start-up transient is smaller; docs/design/balance.md, "Repetitive correction")."""
     return [tuple(v * min(1.0, (j + 1) / (n + 1)) for v in c) for j, c in enumerate(commands)]
 
 
@@ -24,6 +24,7 @@ def stop_factor(j: int, n_walking: int, n: int) -> float:
 def stop_ramp(commands: Sequence[tuple[float, float, float]], n: int) -> list:
     """The walking steps' ``commands`` with the last ``n`` ramped down to the closing step:
     the j-th from the end (j = 1..n) follows ``j / (n + 1)`` of its command (a smaller last
-    step before the feet close: the stop's transient is smaller; docs/walking.md, "The stop")."""
+    step before the feet close: the stop's transient is smaller; docs/design/walking.md, "The
+    stop")."""
     m = len(commands)
     return [tuple(v * stop_factor(j, m, n) for v in c) for j, c in enumerate(commands)]

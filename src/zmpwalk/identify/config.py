@@ -1,7 +1,8 @@
 """Configuration of ``zmpwalk identify`` (``[identify]``): the experiments and their safety limits.
 
 The defaults are bounded for a real NAO standing on both feet: CoM target steps of 5 mm (the
-size that docs/walking.md's diagnosis used) and a 2 mm chirp, both far inside the support
+size of the step responses in docs/design/identification.md) and a 2 mm chirp, both far
+inside the support
 polygon (the ZMP moves by about the CoM offset times ``1 + (2 pi f)^2 h / g``), every excitation
 starting and ending at rest, and an abort as soon as the torso tilts or the CoM strays.
 """

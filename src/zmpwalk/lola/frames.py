@@ -1,7 +1,7 @@
 """From LoLA's raw sensor frame to the :class:`~zmpwalk.nao.interface.SensorFrame` the walk
 engine reads, with the backend-free NAO code only (analytical leg kinematics, FSR geometry).
 
-Conversions (``docs/lola-protocol.md``):
+Conversions (``docs/reference/lola-protocol.md``):
 
 - joints: LoLA's 25 -> the project's 26 (``RHipYawPitch`` = ``LHipYawPitch``, one motor);
 - FSR: kilograms -> newtons (``* G``; ``lola.fsr_unit = "N"`` if a robot reports newtons),

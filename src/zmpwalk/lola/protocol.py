@@ -1,6 +1,6 @@
 """LoLA's wire format: the 896-byte msgpack sensor frame and the actuator frame (NAO v6).
 
-Facts and their sources: ``docs/lola-protocol.md`` (B-Human, Nao Devils, HULKs,
+Facts and their sources: ``docs/reference/lola-protocol.md`` (B-Human, Nao Devils, HULKs,
 nao_lola, Bembelbots). Summary of what this module encodes:
 
 - one msgpack map per message, no framing; the sensor frame is exactly :data:`FRAME_SIZE` bytes;
@@ -66,7 +66,7 @@ SENSOR_KEYS: dict[str, int] = {
     "Status": N_LOLA, "Accelerometer": 3, "Gyroscope": 3, "Angles": 2, "FSR": 8,
     "Touch": len(TOUCH_NAMES), "Sonar": 2, "Battery": 4, "RobotConfig": 4,
 }  # fmt: skip
-"""Sensor key -> array length (the 13 keys of docs/lola-protocol.md)."""
+"""Sensor key -> array length (the 13 keys of docs/reference/lola-protocol.md)."""
 
 LED_LENGTHS: dict[str, int] = {
     "Chest": 3, "LFoot": 3, "RFoot": 3, "LEar": 10, "REar": 10, "LEye": 24, "REye": 24,

@@ -4,8 +4,9 @@ Everything works in LoLA's 25-joint order (:data:`zmpwalk.lola.protocol.LOLA_JOI
 goes out on the wire, so no path (walk, stand-up, sit-down, watchdog resend) can send a target
 outside the limits.
 
-- Joint limits: the tighter of B-Human's NAO v6 ``jointLimits.cfg`` (docs/lola-protocol.md) and
-  the project's NAO model (``nao.JOINT_LIMITS``), shrunk by :data:`LIMIT_MARGIN`.
+- Joint limits: the tighter of B-Human's NAO v6 ``jointLimits.cfg``
+  (docs/reference/lola-protocol.md) and the project's NAO model (``nao.JOINT_LIMITS``), shrunk
+  by :data:`LIMIT_MARGIN`.
 - Rate limit: a target moves at most ``min(max_joint_speed, the joint's no-load speed) * dt`` per
   frame from the previous one (no-load speeds: ``nao.VELOCITY_LIMITS``, 4.2-8.3 rad/s).
 - Blends: cosine from a start to a goal posture (Nao Devils' stand-up); stiffness ramps linearly.

@@ -31,7 +31,7 @@ class PlantConfig:
     static gain ``dc_gain`` behind a pure delay ``delay_s``; ``fast_share = 0`` is the plain mode.
     ``zmpwalk identify`` measures these on a standing robot and writes this section; the
     defaults are what it identifies on the default simulated NAO (``servo_kp`` 50, realistic
-    sensors, seed 0; docs/walking.md, "Identifying the robot"). The scalar keys are the forward
+    sensors, seed 0; docs/design/identification.md). The scalar keys are the forward
     (x) axis and, unless the optional ``_y`` keys say otherwise, the lateral one (:meth:`axis`).
     The balance layer is designed on this model: its ZMP lag is the model's mean lag
     (:meth:`lag_s`, eq. P2) per axis.

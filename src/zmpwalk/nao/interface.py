@@ -135,7 +135,7 @@ class GroundTruth:
             already under this period's joint targets, row ``n`` = ``zmp[:2]``; NaN rows
             without contact. ``None`` when the backend does not resolve the period (or before
             the first period). ``zmp`` alone is one sample per period at a fixed phase: within
-            a period the ZMP ramps and rings after each target step (``docs/walking.md``).
+            a period the ZMP ramps and rings after each target step (``docs/design/walking.md``).
     """
 
     t: float

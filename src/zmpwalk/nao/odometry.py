@@ -11,7 +11,7 @@ contact.
 :class:`LeggedOdometry` replaces that assumption while walking: the support foot's world pose is
 chained over the steps from the encoders (the measured foot-to-foot transform at each change
 of support) and the torso pose follows from it every tick; the engine re-anchors the plan on
-the measured support foot (docs/walking.md, "Walking where it is sent").
+the measured support foot (docs/design/walking.md, "Walking where it is sent").
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ class LeggedOdometry:
     axes carry the IMU's orientation: positions are chained through the encoders, the heading is
     the IMU's (as the whole-body IK places the swing foot with it). ``heading="encoders"``: the
     yaw is chained through the encoders too (:func:`foot_to_foot`), the IMU giving only the tilt;
-    a support foot that spins on the ground is then not seen (docs/walking.md).
+    a support foot that spins on the ground is then not seen (docs/design/walking.md).
 
     Args:
         side: the foot the chain starts on.

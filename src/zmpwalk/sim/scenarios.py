@@ -1,7 +1,7 @@
-"""Studies behind ``docs/lmpc.md``: stepping references, LMPC runs on the model-level simulator,
-the penalty-vs-exact gap, LMPC vs preview control, and the stability map of ``r``.
+"""Studies behind ``docs/design/lmpc.md``: stepping references, LMPC runs on the model-level
+simulator, the penalty-vs-exact gap, LMPC vs preview control, and the stability map of ``r``.
 
-Run ``python -m zmpwalk.sim.scenarios`` to print every number quoted in ``docs/lmpc.md``.
+Run ``python -m zmpwalk.sim.scenarios`` to print every number quoted in ``docs/design/lmpc.md``.
 This module is for studies, figures and tests; the controllers do not import it.
 """
 
