@@ -68,7 +68,7 @@ def test_the_health_check_sees_each_kind_of_blow_up(state, words):
 
 
 def test_a_physics_blow_up_is_sim_unstable_never_a_walk(tmp_path, capsys, monkeypatch):
-    from zmpwalk.sim.mujoco import disturbances
+    from zmpwalk.nao import disturbances
 
     monkeypatch.setattr(disturbances, "MAX_PUSH_FORCE_N", float("inf"))  # the old, unbounded push
     out = tmp_path / "w"
