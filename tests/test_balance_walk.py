@@ -70,7 +70,8 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     assert off["zmp_rmse_m"]["y"] > 1.05 * on["zmp_rmse_m"]["y"]
     assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
     # no estimate fed back (feedback_gain 0): the lateral tracking is worse. Since the swing's
-    # touch-down blend (docs/walking.md, "Executable commands") the open loop tracks closer too:
+    # touch-down blend (docs/design/walking.md, "Executable commands") the open loop tracks closer
+    # too:
     # 8 steps, seed 0: 14.9 vs 13.9 mm (+7 %); 30 steps, seeds 0-2: 14.6 vs 11.9 mm (+23 %,
     # below the issue's 30 %; benchmarks/executable.py --set engine.feedback_gain=0.0)
     assert not blind["fell"]
@@ -82,7 +83,7 @@ def test_sideways_push_survived_with_the_balance_layer(tmp_path):
     the balance layer survives it (on the open-loop plan the previous default fell; on the
     re-anchored plan of issue 13 it survives too, so only the layer's outcome is asserted).
     This case's threshold lies between 1.6 and 1.8 N s for lateral gains 1.58-1.76; at 1.7 the
-    outcome flips with the gain (docs/walking.md, "Balance layer")."""
+    outcome flips with the gain (docs/design/balance.md)."""
     cfg = _cfg(engine={"steps": 10})
     step = cfg.gait.initial_stand_s + cfg.gait.initial_shift_s + 4 * cfg.gait.step_period_s
     assert step + 0.02 == pytest.approx(2.36)  # the benchmark's push time
@@ -95,12 +96,15 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     """2.5 N s forward (issue 12's target) at the start of step 5's single support: the
     touchdown step rule on the encoder capture point survives it; the first design (the step
     decided on the estimated capture point once the CoP demand is 80 mm outside the sole)
-    falls (measured with benchmarks/pushes.py, docs/walking.md "Pushes"). The default walk, as
+    falls (measured with benchmarks/pushes.py, docs/design/balance.md, "Push recovery by
+    stepping"). The default walk, as
     the benchmark runs it (the repetitive correction on); the two rules compared without the
-    ankles' gyro damping, with which the first design survives this push too (docs/walking.md,
-    "Gyro damping"), on the same push backward (since the encoder capture point keeps its
+    ankles' gyro damping, with which the first design survives this push too
+    (docs/design/balance.md, "Gyro damping on the support ankle"), on the same push backward
+    (since the encoder capture point keeps its
     velocity across a change of support, the undamped robot loses the forward one with either
-    rule; docs/walking.md, "Step timing"). The comparison runs on the walk it was measured on,
+    rule; docs/design/balance.md, "Step timing"). The comparison runs on the walk it was measured
+    on,
     before the seventh round's inward ZMP reference and ankle reach (on today's default both
     rules survive 2.0-2.3 N s backward undamped and the touchdown rule falls at 2.5)."""
     push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
@@ -125,8 +129,8 @@ def test_forward_push_mid_swing_survived_by_a_landing_that_relaxes(tmp_path):
     lift-off, while the plan is still catching up with the pushed robot; the deviation then
     falls back inside what the ankle holds. Holding that largest correction (``step_relax_s``
     0) sends the foot 17 cm from where it lifted off: it strikes the ground short and the walk
-    falls; the default lets the landing follow the need and survives (docs/walking.md, "A
-    landing that relaxes")."""
+    falls; the default lets the landing follow the need and survives (docs/design/balance.md, "Push
+    recovery by stepping")."""
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
@@ -148,8 +152,8 @@ def test_late_sideways_push_survived_by_a_trigger_that_looks_ahead(tmp_path):
     deviation of now the touchdown rule's trigger comes at 77 % of the swing, after
     ``step_freeze``; the right foot lands where it was planned and the walk falls over its outer
     edge. Looking 40 ms ahead at the deviation's rate (``step_lead_s``, the default) the trigger
-    comes before the freeze and the walk survives (docs/walking.md, "A trigger that looks
-    ahead")."""
+    comes before the freeze and the walk survives (docs/design/balance.md, eq.
+    S3)."""
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(repetitive=True)
@@ -169,7 +173,7 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     """2.2 N s to the right (issue 12's target) in the double support after step 5, before the
     right foot swings (preview control, as benchmarks/pushes.py): the default walk re-times
     that swing (balance/timing.py) and survives; with the step timing off it falls
-    (docs/walking.md, "Step timing")."""
+    (docs/design/balance.md, "Step timing")."""
     cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
     gait = cfg.gait
     start = gait.initial_stand_s + gait.initial_shift_s + 4 * gait.step_period_s
@@ -194,7 +198,7 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     start, where each controller's two timings differ): the swing foot may not cross, the default
     (``timing_inward = "auto"``: hold) keeps the single support while the right ankle holds the
     capture point and survives; landing the swing foot early for a two-step recovery
-    (``"early"``) moves the weight onto the inner foot and falls (docs/walking.md, "Step
+    (``"early"``) moves the weight onto the inner foot and falls (docs/design/balance.md, "Step
     timing"). Under the constrained LMPC the held ticks are planned by preview control
     (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls. (Until
     the seventh round both were 2.2 N s in the middle of the single support; with the inward ZMP
@@ -221,7 +225,7 @@ def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
     (constrained LMPC, 10 steps): the push towards the support foot is held and survived, and
     the push cancels the stop ramp, so the walk goes its full length: the commanded end pose
     and the robot's true one are about a step's ramp share (2/3 + 1/3 of vx T, ~5 cm) further
-    than with the ramp kept (docs/walking.md, "The stop"). (Until the seventh round this walk
+    than with the ramp kept (docs/design/walking.md, "The stop"). (Until the seventh round this walk
     fell after the last step's lift-off with the ramp kept; on today's default the probed
     pushes survive either way.)"""
     from zmpwalk.gait import anchoring

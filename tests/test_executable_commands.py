@@ -118,7 +118,8 @@ def _walk(engine: dict, steps: int = 8, speed: float = 0.14):
 @pytest.mark.slow
 def test_swing_targets_do_not_jump_at_touch_down():
     """The swing foot's target (torso frame) moves < 14 mm per tick with the default blend; the
-    one-tick frame switch of before jumped ~20 mm (docs/walking.md, "Executable commands")."""
+    one-tick frame switch of before jumped ~20 mm (docs/design/walking.md, "Executable
+    commands")."""
     feet, _, fallen = _walk({})
     assert not fallen
     jump = np.linalg.norm(np.diff(feet, axis=0), axis=2).max()

@@ -282,7 +282,7 @@ def test_a_plant_toml_sets_the_balance_layers_gain_per_axis_from_its_mean_lag(tm
     from zmpwalk.nao.posture import crouch_posture
     from zmpwalk.sim.mujoco.robot import MujocoNao
 
-    soft = tmp_path / "plant.toml"  # identified on servo_kp 35 (docs/walking.md)
+    soft = tmp_path / "plant.toml"  # identified on servo_kp 35 (docs/design/identification.md)
     soft.write_text("[plant]\nmode_hz = 1.367\ndamping = 0.288\ndc_gain = 1.364\n"
                     "fast_share = 0.154\nfast_lag_s = 0.0467\nmode_hz_y = 3.018\n"
                     "damping_y = 0.452\nfast_share_y = 0.105\nfast_lag_s_y = 0.0549\n")  # fmt: skip

@@ -93,7 +93,7 @@ def test_unconstrained_step_equals_least_squares_of_eq_24():
 
 
 def test_alpha_zero_full_basis_is_conventional_lmpc_eq_23():
-    horizon, r = 80, 1e-4  # shorter horizons give unstable closed loops (docs/lmpc.md)
+    horizon, r = 80, 1e-4  # shorter horizons give unstable closed loops (docs/design/lmpc.md)
     ctrl = LaguerreMPC(MODEL, horizon=horizon, n=horizon, alpha=0.0, r=r)
     # conventional LMPC: free increments du(k..k+Np-1); Phi_c from unit increments of the plant
     phi_c = np.column_stack(

@@ -90,7 +90,7 @@ def _walk(model, observer, measurement, seed=0, x0_obs=None, n_steps=4):
 @pytest.mark.parametrize("cls", [LuenbergerObserver, BiasObserver])
 def test_converges_from_wrong_initial_state(model, cls):
     x0 = np.array([0.03, -0.1, 0.5] + ([0.0] if cls is BiasObserver else []))
-    # q = 0.1: the weight that suits an exact cart-table plant (docs/estimation.md)
+    # q = 0.1: the weight that suits an exact cart-table plant (docs/design/estimation.md)
     log, est, _ = _walk(model, cls(model, q=0.1), MeasurementModel(), x0_obs=x0)
     true_y = log.state[:, 1, :]
     err_c = est[:, 0] - true_y[:, 0]

@@ -13,7 +13,7 @@ from zmpwalk.sim import CartTableSim, MeasurementModel, reference_window, simula
 BIAS = (0.006, -0.004)
 # The plant here IS the cart-table model, so the observer may lean on its model: the robot's
 # default (observer_q = 1) trusts the measurements more because the simulated NAO is not a
-# cart-table (docs/estimation.md); on this exact plant q = 1 passes more noise (7.9 / 7.0 mm
+# cart-table (docs/design/estimation.md); on this exact plant q = 1 passes more noise (7.9 / 7.0 mm
 # RMSE instead of 4.6 / 4.3) and the naive chain (no delay filter) diverges.
 EXACT_PLANT_Q = 0.1
 FULL = EstimationConfig(observer_q=EXACT_PLANT_Q)

@@ -113,7 +113,8 @@ def test_bad_arguments_are_named():
 def test_paper_feedback_stands_only_with_the_stabilizer_and_the_paper_command():
     """Closed loop on MuJoCo, realistic sensors, the estimate fed back in full (gain 1): the
     robot keeps standing through a one-step plan with the stabilizer and the paper's command
-    ``A x_est + b u``, and falls with the model integrator as the command (docs/walking.md)."""
+    ``A x_est + b u``, and falls with the model integrator as the command
+    (docs/design/walking.md, "The paper's loop")."""
     from zmpwalk.config import config_from_mapping
     from zmpwalk.engine.walk import WalkEngine, standing_posture
     from zmpwalk.nao.posture import crouch_posture

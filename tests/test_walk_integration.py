@@ -113,7 +113,7 @@ def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
     re-anchored on the measured feet): the same 10-step walk (same sensor seed) with the
     FSR-delay filter and the bias state switched off tracks the reference worse (measured:
     y RMSE +22-24 %, x +9-10 %). With the balance layer they no longer change the tracking
-    (docs/walking.md); tests/test_balance_walk.py checks that the estimate matters there."""
+    (docs/design/walking.md); tests/test_balance_walk.py checks that the estimate matters there."""
     rmse = {}
     for name, est in (("full", {}), ("off", {"delay_filter": False, "bias_state": False})):
         data = config_to_mapping(Config())
@@ -140,7 +140,7 @@ def test_ideal_sensors_walk_on_an_estimator_designed_for_no_fsr_delay(tmp_path):
     profile's 5 samples against FSRs without delay (the realistic profile with
     ``sensors.fsr_delay_samples = 0``, which keeps the configured design), the same walk falls:
     the repetitive correction's harmonics above ~5 Hz are learned 50 ms off and grow
-    (docs/walking.md, "The FSR delay the estimator assumes")."""
+    (docs/design/walking.md, "The FSR delay the estimator assumes")."""
     data = config_to_mapping(Config())
     data["engine"]["steps"] = 30
     data["sensors"]["profile"] = "ideal"
