@@ -319,46 +319,37 @@ class WalkPlan:
         return self._stand1
 
     def _sample(self, k0: int, k1: int) -> dict[str, np.ndarray]:
-        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan), segment by segment."""
-        segments, weights, steps_of, supports = [], [], [], []
+        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan), segment by segment: each
+        segment's values blended from its two ends by the timeline's weights."""
+        blocks, codes, steps_of = [], [], []
         k = k0
         while k < k1:
             seg, step_of, support, _ = self.locate(k)
-            end = self._segment_end(seg)
-            stop = min(end, k1)
-            idx = np.arange(k, stop)
-            segments.append(np.full(stop - k, seg))
+            stop = min(self._segment_end(seg), k1)
+            begin, finish = (np.asarray(v) for v in self._ends(seg))
+            w = self._weights(seg, np.arange(k, stop))
+            blocks.append(begin + w[:, None] * (finish - begin))
+            code = int(Phase.DOUBLE)
+            if support >= 0:
+                side = self._step(support).support.side
+                code = int(Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT)
+            codes.append(np.full(stop - k, code, dtype=np.int8))
             steps_of.append(np.full(stop - k, step_of, dtype=np.int32))
-            supports.append(np.full(stop - k, support))
-            weights.append(self._weights(seg, idx))
             k = stop
-        seg = np.concatenate(segments)
-        weight = np.concatenate(weights)
-        table = {s: self._ends(int(s)) for s in np.unique(seg)}
-        begin = np.array([table[s][0] for s in seg.tolist()])
-        finish = np.array([table[s][1] for s in seg.tolist()])
-        values = begin + weight[:, None] * (finish - begin)
-        support = np.concatenate(supports)
-        codes = np.full(seg.shape, int(Phase.DOUBLE), dtype=np.int8)
-        for j in np.unique(support[support >= 0]).tolist():
-            side = self._step(j).support.side
-            codes[support == j] = Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT
+        values = np.concatenate(blocks)
         th = values[:, 4]
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": codes,
+            "phase": np.concatenate(codes), "step_of": np.concatenate(steps_of),
         }  # fmt: skip
+        if not np.all(np.isfinite(values)):
+            raise ValueError("walk plan: non-finite reference (check the command and start)")
         out = {}
         for name, arr in arrays.items():
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"walk plan: non-finite {name} (check the command and start)")
             arr = np.ascontiguousarray(arr)
             arr.flags.writeable = False
             out[name] = arr
-        step_of = np.concatenate(steps_of)
-        step_of.flags.writeable = False
-        out["step_of"] = step_of
         return out
 
     def _segment_end(self, segment: int) -> int:
