@@ -30,15 +30,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", metavar="SPEC.toml", help="tuning spec")
     p.add_argument("--out", metavar="DIR", required=True, help="study folder (kept, resumable)")
-    p.add_argument("--trials", type=int, metavar="N",
-                   help="finished trials the study should have (default: the spec's "
-                   "study.trials); a larger N on the same DIR runs only the new ones")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="local worker processes (default: one per core)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="use an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--no-proof", action="store_true",
-                   help="skip the held-out runs (the report without them)")
+    p.add_argument(
+        "--trials",
+        type=int,
+        metavar="N",
+        help="finished trials the study should have (default: the spec's "
+        "study.trials); a larger N on the same DIR runs only the new ones",
+    )
+    p.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: one per core)"
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="use an existing Dask cluster, e.g. tcp://10.0.0.5:8786",
+    )
+    p.add_argument(
+        "--no-proof", action="store_true", help="skip the held-out runs (the report without them)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--dry-run", action="store_true", help="check the spec, count walks, stop")
     p.set_defaults(func=run)
@@ -58,22 +67,28 @@ def run(args: argparse.Namespace) -> int:
     if args.dry_run:
         proof = {name: len(b.runs) for name, b in
                  spec.batches(_base(spec), "proof").items()}  # fmt: skip
-        print(f"tune: {args.spec} is valid: {len(spec.params)} keys, "
-              f"{len(spec.objectives)} objective(s), {len(spec.constraints)} constraint(s); "
-              f"{sum(walks.values())} search walks per trial "
-              f"({', '.join(f'{k} {v}' for k, v in walks.items())}), "
-              f"{sum(proof.values())} proof walks per configuration; sampler {spec.sampler}")
+        print(
+            f"tune: {args.spec} is valid: {len(spec.params)} keys, "
+            f"{len(spec.objectives)} objective(s), {len(spec.constraints)} constraint(s); "
+            f"{sum(walks.values())} search walks per trial "
+            f"({', '.join(f'{k} {v}' for k, v in walks.items())}), "
+            f"{sum(proof.values())} proof walks per configuration; sampler {spec.sampler}"
+        )
         return 0
     outcome = run_tune(spec, Path(args.out), trials=args.trials, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.no_progress,
                        stream=sys.stderr, proof=not args.no_proof)  # fmt: skip
-    print(f"tune: {outcome.ran} trials ran now ({outcome.complete} complete, {outcome.pruned} "
-          f"pruned, {outcome.failed} failed), {outcome.done_before} were done before; "
-          f"{outcome.walks_run} walks run, {outcome.walks_reused} reused, "
-          f"{outcome.wall_s:.1f} s")
+    print(
+        f"tune: {outcome.ran} trials ran now ({outcome.complete} complete, {outcome.pruned} "
+        f"pruned, {outcome.failed} failed), {outcome.done_before} were done before; "
+        f"{outcome.walks_run} walks run, {outcome.walks_reused} reused, "
+        f"{outcome.wall_s:.1f} s"
+    )
     if outcome.interrupted:
-        print("tune: interrupted; the finished trials are kept: run the same command to continue",
-              file=sys.stderr)
+        print(
+            "tune: interrupted; the finished trials are kept: run the same command to continue",
+            file=sys.stderr,
+        )
         return outcome.exit_code
     import json
 
@@ -82,9 +97,11 @@ def run(args: argparse.Namespace) -> int:
     if best is None:
         print("tune: no complete trial met the constraints; no best.toml", file=sys.stderr)
         return 1
-    print(f"tune: best trial {best['trial']}: "
-          + ", ".join(f"{k} = {v:.4g}" for k, v in best["values"].items())
-          + f"; {args.out}/best.toml")
+    print(
+        f"tune: best trial {best['trial']}: "
+        + ", ".join(f"{k} = {v:.4g}" for k, v in best["values"].items())
+        + f"; {args.out}/best.toml"
+    )
     proof = summary.get("proof")
     if proof:
         for o in spec.objectives:

@@ -64,6 +64,7 @@ def trials_table(spec: TuneSpec, study) -> pd.DataFrame:
         row["failure"] = t.user_attrs.get("failure")
         row["retry_of"] = t.user_attrs.get("retry_of")
         row["interrupted"] = bool(t.user_attrs.get("interrupted", False))
+        row["base_configuration"] = bool(t.user_attrs.get("base_configuration", False))
         row["datetime_start"] = t.datetime_start
         row["datetime_complete"] = t.datetime_complete
         rows.append(row)
@@ -129,8 +130,10 @@ def write_best(spec: TuneSpec, trial, out: Path) -> Path:
     data = _diff(mapping, config_to_mapping(Config()))
     values = ", ".join(f"{o.name} = {v:.6g}" for o, v in zip(spec.objectives, trial.values,
                                                                 strict=True))  # fmt: skip
-    head = (f"# zmpwalk tune: trial {trial.number} of the study in this folder ({values} on the "
-            "search walks).\n# Load it with --config; summary.json has the held-out proof.\n")
+    head = (
+        f"# zmpwalk tune: trial {trial.number} of the study in this folder ({values} on the "
+        "search walks).\n# Load it with --config; summary.json has the held-out proof.\n"
+    )
     path = out / BEST_NAME
     path.write_text(head + tomli_w.dumps(data))
     return path
@@ -174,7 +177,8 @@ def write_plots(spec: TuneSpec, study, out: Path) -> tuple[list[str], dict[str, 
                      study, target=target, target_name=spec.choose)}  # fmt: skip
         if spec.multi and len(spec.objectives) <= 3:
             plots["pareto_front.png"] = lambda: ovm.plot_pareto_front(
-                study, target_names=[o.name for o in spec.objectives])
+                study, target_names=[o.name for o in spec.objectives]
+            )
         elif spec.multi:
             skipped["pareto_front.png"] = "more than 3 objectives"
         else:
@@ -330,14 +334,23 @@ def write_report(spec: TuneSpec, out: Path, study, *, scheduler: str | None, str
             print(f"tune: proof: trial {best.number} and the base configuration on the held-out "
                   "walks", file=stream)  # fmt: skip
             chosen, rows_best, interrupted = _proof_side(
-                spec, spec.config_mapping(dict(best.params)), proof_dir / "best", scheduler,
-                stream, progress)
+                spec,
+                spec.config_mapping(dict(best.params)),
+                proof_dir / "best",
+                scheduler,
+                stream,
+                progress,
+            )
             if not interrupted:
                 base, rows_base, interrupted = _proof_side(
-                    spec, spec.base, proof_dir / "defaults", scheduler, stream, progress)
+                    spec, spec.base, proof_dir / "defaults", scheduler, stream, progress
+                )
             if not interrupted:
-                summary["proof"] = {"best": chosen, "defaults": base,
-                                    "paired": _paired(rows_best, rows_base)}
+                summary["proof"] = {
+                    "best": chosen,
+                    "defaults": base,
+                    "paired": _paired(rows_best, rows_base),
+                }
     (out / SUMMARY_NAME).write_text(json.dumps(_clean(summary), indent=2, default=str) + "\n")
     files.append(SUMMARY_NAME)
     return {"files": files, "interrupted": interrupted, "summary": summary}

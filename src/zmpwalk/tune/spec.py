@@ -323,7 +323,7 @@ def _param(name: str, raw: Any, base: dict) -> Param:
 def _metric(where: str, raw: dict) -> tuple[str, str]:
     metric = raw.get("metric")
     if not isinstance(metric, str) or not metric:
-        raise SpecError(f"{where}.metric: name a metric, e.g. \"survived\" or \"zmp_rmse_m_y\"")
+        raise SpecError(f'{where}.metric: name a metric, e.g. "survived" or "zmp_rmse_m_y"')
     if metric not in METRICS and metric not in DERIVED:
         known = [*DERIVED, *METRICS]
         close = difflib.get_close_matches(metric, known, n=3)

@@ -208,7 +208,7 @@ class _Running:
     walks_run: int = 0
     t0: float = field(default_factory=time.perf_counter)
 
-    def rows_by_batch(self, only_done: bool = False) -> dict[str, list[dict]]:
+    def rows_by_batch(self) -> dict[str, list[dict]]:
         out: dict[str, list[dict]] = {}
         for i, (batch, _) in enumerate(self.runs):
             out.setdefault(batch, [])
@@ -313,8 +313,6 @@ class _Tuner:
         return params
 
     def start(self) -> None:
-        from distributed import as_completed  # noqa: F401 - imported where the cluster is
-
         from zmpwalk.campaign.task import run_task
 
         with signals_deferred():
@@ -357,8 +355,12 @@ class _Tuner:
             if any(v is None for v in values):
                 names = [o.name for o, v in zip(self.spec.objectives, values, strict=True)
                          if v is None]  # fmt: skip
-                self._finish(running, "failed", violations=violations,
-                             failure=f"no walk gave a value for {', '.join(names)}")
+                self._finish(
+                    running,
+                    "failed",
+                    violations=violations,
+                    failure=f"no walk gave a value for {', '.join(names)}",
+                )
             else:
                 self._finish(running, "complete", values=values, violations=violations)
             return
