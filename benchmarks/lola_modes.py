@@ -69,12 +69,16 @@ def layer_cost(n: int = 2000) -> dict:
     from zmpwalk.config import Config
     from zmpwalk.config.lola import PERIOD
     from zmpwalk.engine.period import retime
+    from zmpwalk.engine.stance import standing_posture
     from zmpwalk.lola.frames import FrameBuilder
     from zmpwalk.lola.protocol import decode_sensors, encode_actuators, encode_sensors
+    from zmpwalk.nao.posture import crouch_posture
     from zmpwalk.sim.lola_server import LolaSimServer
 
     with tempfile.TemporaryDirectory() as tmp:
-        server = LolaSimServer(retime(Config(), PERIOD), str(Path(tmp) / "s"))
+        cfg = retime(Config(), PERIOD)
+        q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))  # as zmpwalk lola-sim
+        server = LolaSimServer(cfg, str(Path(tmp) / "s"), posture=q0)
         data = encode_sensors(server.sensor_frame())
         server.robot.close()
     builder = FrameBuilder(PERIOD)

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
 from zmpwalk.nao import description as nao
 from zmpwalk.nao import kinematics as kin
+from zmpwalk.sim.mujoco import require_mujoco
+
+mujoco = require_mujoco()  # after MUJOCO_GL is chosen (headless: EGL)
 
 SIDES = ("left", "right")
 ANKLE_SITE = {"left": "l_ankle_site", "right": "r_ankle_site"}

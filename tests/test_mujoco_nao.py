@@ -1,9 +1,7 @@
 """The simulated NAO behind the Robot interface: servos, FSRs, IMU, sensor model, pushes, falls."""
 
 import math
-import time
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -13,8 +11,11 @@ from zmpwalk.nao.description import JOINT_INDEX
 from zmpwalk.nao.disturbances import Push, constant_push
 from zmpwalk.nao.interface import Robot, SensorFrame
 from zmpwalk.nao.posture import crouch_posture
+from zmpwalk.sim.mujoco import require_mujoco
 from zmpwalk.sim.mujoco.robot import MujocoNao
 from zmpwalk.sim.mujoco.sensors import FSR_XY_IN_FOOT
+
+mujoco = require_mujoco()  # after MUJOCO_GL is chosen (headless: EGL)
 
 IDEAL = SensorConfig(profile="ideal")
 G = 9.81
@@ -116,12 +117,10 @@ def test_imu_and_encoder_kinematics_at_rest(standing):
     assert truth.foot_pos_left[1] - truth.foot_pos_right[1] == pytest.approx(0.112, abs=0.002)
 
 
-def test_stands_ten_seconds_stably_and_fast():
+def test_stands_ten_seconds_stably():
     robot = MujocoNao()  # realistic sensors
     posture = robot.targets
-    start = time.perf_counter()
     frames = _run(robot, 10.0, posture)
-    rtf = robot.time / (time.perf_counter() - start)
     truth = robot.truth()
     assert not robot.fallen and robot.fall_time is None
     assert robot.time == pytest.approx(10.0)
@@ -129,8 +128,6 @@ def test_stands_ten_seconds_stably_and_fast():
     assert np.abs(robot.data.qvel).max() < 0.05  # at rest: physics stable at 1 kHz
     assert all(w.number == 0 for w in robot.data.warning)
     assert all(np.all(np.isfinite(f.zmp)) for f in frames)
-    assert rtf > 2.0, f"real-time factor {rtf:.1f}"
-    print(f"real-time factor of a 10 s stand: {rtf:.1f}")
 
 
 def test_servos_follow_targets_within_speed_limits_and_couple_hip_yaw_pitch():

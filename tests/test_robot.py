@@ -2,7 +2,6 @@
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -20,7 +19,7 @@ from zmpwalk.nao.posture import (
     posture_from_mapping,
 )
 from zmpwalk.settings import ConfigError
-from zmpwalk.sim.mujoco import mjcf
+from zmpwalk.sim.mujoco import mjcf, require_mujoco
 from zmpwalk.sim.mujoco.sensors import (
     FSR_XY_IN_FOOT,
     FsrLayout,
@@ -31,6 +30,8 @@ from zmpwalk.sim.mujoco.sensors import (
     distribute_to_fsrs,
     fsr_cop,
 )
+
+mujoco = require_mujoco()  # after MUJOCO_GL is chosen (headless: EGL)
 
 README_MASS = 5.3054
 README_COM = np.array([0.02118, 0.0, -0.03555])

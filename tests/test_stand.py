@@ -14,7 +14,7 @@ def test_stand_writes_metrics_log_and_plot(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["fell"] is False and metrics["fall_time_s"] is None
     assert metrics["duration_s"] == pytest.approx(1.0)
-    assert metrics["realtime_factor"] > 1.0
+    assert metrics["realtime_factor"] > 0  # a number (its size is the machine's: zmpwalk bench)
     assert metrics["sensors"] == "ideal"
     assert metrics["com_height_mean_m"] == pytest.approx(0.26, abs=0.005)
     assert metrics["crouch_posture_rad"]["LKneePitch"] == pytest.approx(

@@ -3,13 +3,15 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
 from zmpwalk.engine.metrics import period_squared_error, period_tracking
 from zmpwalk.engine.record import COL, period_moments, period_weights
+from zmpwalk.sim.mujoco import require_mujoco
+
+mujoco = require_mujoco()  # after MUJOCO_GL is chosen (headless: EGL)
 
 
 def _signal(s):

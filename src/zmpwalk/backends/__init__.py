@@ -10,7 +10,7 @@ backend's methods, never a backend module.
 A backend says:
 
 - ``period(cfg)``: its control period (the simulator's ``robot.control_dt``; LoLA's fixed
-  12 ms); :func:`zmpwalk.engine.period.configured` retimes every design to it;
+  12 ms); the run retimes every design to it (:func:`zmpwalk.engine.period.configured`);
 - ``design(cfg)``: its own design adjustments of a retimed configuration;
 - ``base_posture(cfg)``: the posture whose arms and head the walk keeps;
 - ``prepare()``: import its modules (so that opening imports nothing);
@@ -21,7 +21,8 @@ A backend says:
   ``has_display()``: whether its live viewer can be shown.
 
 Imports are lazy: the LoLA backend runs without ``mujoco``, and importing this package loads
-no backend.
+no backend. It imports nothing of the engine either (the engine's run takes a backend, the
+simulator by default).
 """
 
 from __future__ import annotations
@@ -34,12 +35,9 @@ import numpy as np
 
 from zmpwalk.config import Config
 from zmpwalk.config.lola import DEFAULT_SOCKET, PERIOD
-from zmpwalk.engine.period import configured
 from zmpwalk.nao.interface import Robot
 
-__all__ = [
-    "BACKENDS", "ROBOT_CHOICES", "SimBackend", "LolaBackend", "parse_robot", "configured",
-]  # fmt: skip
+__all__ = ["BACKENDS", "ROBOT_CHOICES", "SimBackend", "LolaBackend", "parse_robot"]
 
 ROBOT_CHOICES = "sim, lola or lola:PATH"
 

@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = base_config(args.config)
     if args.axes:
         cfg = dataclasses.replace(cfg, identify=dataclasses.replace(cfg.identify, axes=args.axes))
-    from zmpwalk.backends import configured, parse_robot
+    from zmpwalk.backends import parse_robot
+    from zmpwalk.engine.period import configured
     from zmpwalk.engine.run import new_run_dir
     from zmpwalk.identify.experiment import IdentificationAborted, run_experiments
     from zmpwalk.identify.fit import analyze

@@ -57,8 +57,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.press_chest_at is not None and not args.press_chest_at >= 0:
         raise ValueError(f"--press-chest-at must be >= 0 s, got {args.press_chest_at}")
+    from zmpwalk.engine.stance import standing_posture
+    from zmpwalk.nao.posture import crouch_posture
+
+    posture = standing_posture(cfg, crouch_posture(cfg.model.com_height))  # the walk's start
     server = LolaSimServer(cfg, args.socket, lockstep=args.lockstep, battery=args.battery,
-                           chest_press_at=args.press_chest_at)  # fmt: skip
+                           chest_press_at=args.press_chest_at, posture=posture)  # fmt: skip
     signal.signal(signal.SIGTERM, lambda *_: server.stop())
     mode = "lockstep" if args.lockstep else "real time, 12 ms"
     print(f"lola-sim: simulated NAO v6 on {args.socket} ({mode}); Ctrl-C to stop",

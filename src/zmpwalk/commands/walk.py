@@ -242,7 +242,8 @@ def steering(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
-    from zmpwalk.backends import configured, parse_robot
+    from zmpwalk.backends import parse_robot
+    from zmpwalk.engine.period import configured
     source, target = steering(args)
     from zmpwalk.engine.checks import check_design
     from zmpwalk.engine.run import new_run_dir, run_walk

@@ -98,7 +98,7 @@ def run_stand(
     duration: float,
     pushes=(),
     *,
-    backend,
+    backend=None,
     video: bool = False,
     viewer: bool = False,
     progress: bool = True,
@@ -114,7 +114,7 @@ def run_stand(
         duration: time [s], from one control period to :data:`MAX_DURATION_S`.
         pushes: :class:`~zmpwalk.nao.disturbances.Push` objects on the torso (a backend that
             ``can_push``).
-        backend: the robot (:func:`zmpwalk.backends.parse_robot`).
+        backend: the robot (:func:`zmpwalk.backends.parse_robot`; default the simulator).
         video: also write ``stand.mp4`` (a backend that ``can_film``); viewer: show the
             backend's live viewer if a display exists.
         progress: draw a progress bar on ``stream`` (default ``sys.stderr``).
@@ -123,6 +123,10 @@ def run_stand(
     (:func:`zmpwalk.engine.run.run_walk`); an interruption, an unstable simulation or an error
     is raised after it.
     """
+    if backend is None:
+        from zmpwalk.backends import SimBackend
+
+        backend = SimBackend()
     cfg = retime(cfg, backend.period(cfg))
     dt = cfg.model.ts
     if not (isinstance(duration, (int, float)) and dt <= duration <= MAX_DURATION_S):

@@ -71,11 +71,13 @@ class LolaSimServer:
         battery: the reported battery charge (0-1).
         chest_press_at: press the chest button at this simulated time [s] for 0.3 s (to
             rehearse the stop).
+        posture: the joint angles (26,) the simulated robot starts in (``zmpwalk lola-sim``:
+            the walk's start stance, :func:`zmpwalk.engine.stance.standing_posture`); default
+            the crouch with the CoM at ``model.com_height``.
     """
 
     def __init__(self, cfg: Config, path: str, lockstep: bool = False, battery: float = 1.0,
-                 chest_press_at: float | None = None):  # fmt: skip
-        from zmpwalk.engine.stance import standing_posture
+                 chest_press_at: float | None = None, posture=None):  # fmt: skip
         from zmpwalk.nao.posture import crouch_posture
         from zmpwalk.sim.mujoco.robot import MujocoNao
 
@@ -86,7 +88,7 @@ class LolaSimServer:
             raise ValueError(f"--battery must be within 0..1, got {battery}")
         self.cfg, self.path, self.lockstep, self.battery = cfg, str(path), lockstep, battery
         self.chest_press_at = chest_press_at
-        q0 = standing_posture(cfg, crouch_posture(cfg.model.com_height))
+        q0 = crouch_posture(cfg.model.com_height) if posture is None else np.array(posture)
         self.robot = MujocoNao(cfg.robot, cfg.sensors, posture=q0)
         self._stiffness = np.ones(N_LOLA)
         self._position = to_lola_joints(q0)
