@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 from zmpwalk import __version__
 from zmpwalk.engine.harness import Interrupted, interrupts_handled
-from zmpwalk.sim.health import SimulationUnstable
+from zmpwalk.nao.interface import SimulationUnstable
 
 COMMANDS = ("walk", "stand", "identify", "lola-sim", "sweep", "tune", "figures", "view", "bench",
             "config")
