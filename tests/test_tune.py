@@ -204,3 +204,34 @@ def test_bad_spec_exits_2_before_any_trial_naming_the_key(tmp_path, capsys, chan
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and named in err and "Traceback" not in err
     assert not out.exists()  # no study, no trial
+
+
+@pytest.mark.parametrize(
+    ("sampler", "objectives", "kind"),
+    [
+        ("tpe", 1, "TPESampler"),
+        ("cmaes", 1, "CmaEsSampler"),
+        ("random", 1, "RandomSampler"),
+        ("nsga2", 2, "NSGAIISampler"),
+        ("tpe", 2, "TPESampler"),
+    ],
+)
+def test_study_opens_with_each_sampler_and_refuses_another_spec(tmp_path, sampler, objectives,
+                                                                 kind):  # fmt: skip
+    from zmpwalk.tune.study import open_study
+
+    text = SPEC.format(sampler=sampler, parallel=1) + (TRACKING if objectives > 1 else "")
+    if sampler == "cmaes":  # CMA-ES takes no constraints
+        block = '[[constraints]]\nname = "steady_falls"\nbatch = "steady"\nmetric = "fell"\n'
+        assert block in text
+        text = text.replace(block, "").replace('stat = "sum"\nmax = 0\n', "")
+    spec = load_tune_spec(_spec_file(tmp_path, text=text))
+    study = open_study(spec, tmp_path / "study")
+    assert type(study.sampler).__name__ == kind
+    assert [d.name.lower() for d in study.directions] == (["maximize", "minimize"][:objectives])
+    waiting = study.get_trials()  # trial 0 queued: the base configuration
+    assert len(waiting) == 1 and waiting[0].state.name == "WAITING"
+    assert waiting[0].system_attrs["fixed_params"]["balance.dcm_damping"] == 1.0
+    other = load_tune_spec(_spec_file(tmp_path, text=text.replace("high = 0.04", "high = 0.05")))
+    with pytest.raises(ValueError, match="holds a study of another spec"):
+        open_study(other, tmp_path / "study")

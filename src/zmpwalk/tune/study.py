@@ -106,6 +106,7 @@ def open_study(spec: TuneSpec, out: Path, *, create: bool = True):
     journal = out / JOURNAL_NAME
     if not create and not journal.exists():
         return None
+    out.mkdir(parents=True, exist_ok=True)
     storage = JournalStorage(JournalFileBackend(str(journal)))
     names = [s.study_name for s in storage.get_all_studies()]
     offset = 0
