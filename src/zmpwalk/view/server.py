@@ -53,8 +53,8 @@ def start_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
     if port and server.get_port() != port:  # taken between the check and the bind
         server.stop()
         raise PortInUse(f"--port {port}: the port is in use on {host} (choose another --port)")
-    server.gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False,
-                               show_share_button=False)  # fmt: skip
+    server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False)
+    server.gui.main_panel.dock_right()  # the controls and curves beside the scene
     return server
 
 
