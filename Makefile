@@ -7,7 +7,7 @@ OUT    ?= runs/demo
 export MPLBACKEND ?= Agg
 export MUJOCO_GL ?= egl
 
-.PHONY: install demo figures test test-fast lint bench reference clean
+.PHONY: install demo view figures test test-fast lint bench reference clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,10 @@ install: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/zmpwalk walk --out $(OUT) --overwrite
+
+# replay the demo run in the browser (after make demo): open http://127.0.0.1:8080/
+view: $(STAMP)
+	$(BIN)/zmpwalk view $(OUT)
 
 figures: $(STAMP)
 	$(BIN)/zmpwalk figures --out figures
