@@ -17,4 +17,6 @@ from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
 settings.register_profile("dev", print_blob=True)
-settings.load_profile(os.environ.get("ZMPWALK_HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+settings.load_profile(
+    os.environ.get("ZMPWALK_HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev")
+)

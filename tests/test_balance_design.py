@@ -70,12 +70,3 @@ def test_leg_torques_equal_the_virtual_work_of_the_force(side, q):
         assert tau[j] == pytest.approx(force @ moved / 2e-5, rel=1e-6, abs=1e-9)
     with pytest.raises(ValueError, match="side"):
         design.leg_torques("middle", q, point, force)
-
-
-def test_capture_step_offset_grows_and_keeps_the_ankle_margin():
-    off = design.capture_step_offset(np.array([0.01, -0.02]), 6.0, 0.2, np.array([0.02, 0.02]))
-    grown = np.array([0.01, -0.02]) * math.exp(1.2)
-    assert off == pytest.approx(np.sign(grown) * (np.abs(grown) - 0.02))
-    assert design.capture_step_offset(np.array([0.001, 0.0]), 6.0, 0.0, np.full(2, 0.02)) == (
-        pytest.approx([0.0, 0.0])
-    )

@@ -122,11 +122,10 @@ def _retime_after(e, inward_mode: str, controller="lmpc-constrained", hold_plann
     support = Footstep(0.0, -0.056, 0.0, "right")
     base = Footstep(0.05, 0.056, 0.0, "left")
     step = SimpleNamespace(index=3, support=support, ss_end=130)
-    layer = SimpleNamespace(inward=lambda: np.array([0.0, -1.0]), omega=OMEGA)
     state = (np.array([0.0, e]), np.array([0.03, 0.02]), np.array([False, True]))
     clock = timing.StepClock()
-    k = timing.retime_swing(clock, layer, cfg, state, step, 110, 110, 0.33, base, 10,
-                            np.array([0.03, 0.056]))  # fmt: skip
+    k = timing.retime_swing(clock, OMEGA, np.array([0.0, -1.0]), cfg, state, step, 110, 110,
+                            0.33, base, 10, np.array([0.03, 0.056]))  # fmt: skip
     return clock.remaining(k, 130), clock
 
 

@@ -117,10 +117,6 @@ def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path)
     cfg = _cfg(engine=undamped, repetitive=True, **then)
     m = run_walk(cfg, tmp_path / "touchdown", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    grown = {**then["balance"], "step_rule": "grown", "push_detection": "estimate"}
-    first = _cfg(engine=undamped, repetitive=True, gait=then["gait"], balance=grown)
-    m = run_walk(first, tmp_path / "grown", pushes=[push], progress=False, plots=False)
-    assert m["fell"]
 
 
 def test_forward_push_mid_swing_survived_by_a_landing_that_relaxes(tmp_path):

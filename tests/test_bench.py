@@ -55,7 +55,8 @@ def test_quick_bench_writes_the_schema(tmp_path, capsys):
     for name, r in rows.items():
         assert isinstance(r["notes"], str)
         assert isinstance(r["calls"], int) and r["calls"] > 0, name
-        if name in ("sim.realtime_factor", "sim.physics_realtime_factor"):
+        if name in ("sim.realtime_factor", "sim.physics_realtime_factor",
+                    "engine.tick_per_physics_step"):  # fmt: skip
             assert "median_us" not in r and "p99_us" not in r
             assert r["value"] > 0 and math.isfinite(r["value"])
             continue

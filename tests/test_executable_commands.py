@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from zmpwalk.balance import BalanceLayer
 from zmpwalk.config import Config, config_from_mapping, config_to_mapping
-from zmpwalk.engine.transitions import blend_pose, double_support_progress, swing_frame_weight
+from zmpwalk.engine.transitions import blend_pose, swing_frame_weight
 from zmpwalk.nao import description as nao
 from zmpwalk.nao import kinematics
 from zmpwalk.nao.rate_limit import JointRateLimiter
@@ -37,14 +36,6 @@ def test_blend_pose_interpolates_position_and_rotation_on_the_geodesic():
     assert blend_pose(a, b, 0.0) is a and blend_pose(a, b, 1.0) is b
 
 
-def test_double_support_progress_runs_zero_to_one_over_each_double_support():
-    phase = np.array([0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 2, 2, 0, 0])
-    assert double_support_progress(phase, 3) is None
-    assert [double_support_progress(phase, k) for k in (0, 1, 2)] == [0.0, 0.5, 1.0]
-    assert [double_support_progress(phase, k) for k in (5, 7, 9)] == [0.0, 0.5, 1.0]
-    assert double_support_progress(phase, 13) == 1.0
-
-
 def test_leg_rate_limit_keeps_every_joint_within_its_speed_and_the_leg_on_its_direction():
     lo, hi = np.array([nao.JOINT_LIMITS[n] for n in nao.JOINT_NAMES]).T
     q0 = np.clip(np.zeros(len(nao.JOINT_NAMES)), lo, hi)
@@ -65,22 +56,6 @@ def test_leg_rate_limit_keeps_every_joint_within_its_speed_and_the_leg_on_its_di
     assert np.allclose(out, want)
     with pytest.raises(ValueError, match="mode"):
         JointRateLimiter("fast", 0.01, 1.0, q0)
-
-
-def test_ramped_load_split_joins_the_single_supports_without_a_jump():
-    """At lift-off (progress 1) the ramp gives the planned split: the new support carries it all
-    when the planned ZMP is on it, whatever the (delayed) FSRs say; at touch-down the measured."""
-    cfg = Config()
-    layer = BalanceLayer(cfg.balance, 0.04, 0.26, 9.81, 0.01, 5.0, (0.07, 0.04))
-    soles = {"left": pose_matrix(np.eye(3), np.array([0.0, 0.056, 0.0])),
-             "right": pose_matrix(np.eye(3), np.array([0.05, -0.056, 0.0]))}  # fmt: skip
-    p = np.array([0.05, -0.056])  # on the right sole: the next single support's
-    loads = (30.0, 20.0)  # the FSRs still see the left foot loaded
-    end = layer._cops(p, soles, ("left", "right"), loads, progress=1.0)
-    start = layer._cops(p, soles, ("left", "right"), loads, progress=0.0)
-    assert end["right"][0] == pytest.approx(1.0) and end["left"][0] == pytest.approx(0.0)
-    assert start["left"][0] == pytest.approx(0.6)  # measured
-    assert layer._cops(p, soles, ("left", "right"), loads)["left"][0] == pytest.approx(0.6)
 
 
 def _walk(engine: dict, steps: int = 8, speed: float = 0.14):

@@ -39,7 +39,10 @@ def _segments_cross(p1, p2, q1, q2, tol: float = 1e-12) -> bool:
     if sign[0] * sign[1] < 0 and sign[2] * sign[3] < 0:
         return True  # a proper crossing
     ends = ((p1, q1, q2), (p2, q1, q2), (q1, p1, p2), (q2, p1, p2))
-    return any(s == 0 and _on_segment(pt, a, b, tol * scale) for s, (pt, a, b) in zip(sign, ends))
+    return any(
+        s == 0 and _on_segment(pt, a, b, tol * scale)
+        for s, (pt, a, b) in zip(sign, ends, strict=True)
+    )
 
 
 def inside_convex(point, poly: np.ndarray, tol: float = 0.0) -> bool:
@@ -102,7 +105,8 @@ def test_rectangles_side_by_side_have_the_gap_between_them():
 
 def test_collinear_segments_apart_do_not_cross():
     # four points on one line whose rounded orientations have the signs of a proper crossing
-    p1, p2 = (-0.026413381052036757, 0.10062315148562187), (0.02497105702993487, 0.07013675703623899)
+    p1 = (-0.026413381052036757, 0.10062315148562187)
+    p2 = (0.02497105702993487, 0.07013675703623899)
     q1, q2 = (0.07719063640094764, 0.03915487314084801), (0.08757886321778918, 0.03299153668745195)
     assert not _segments_cross(p1, p2, q1, q2)
     assert not _segments_cross(q1, q2, p1, p2)

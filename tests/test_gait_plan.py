@@ -290,16 +290,6 @@ def test_support_polygon_helper_matches_independent_hull():
                 assert inside_convex(corner, poly, tol=1e-9)
 
 
-def test_window_is_cheap():
-    import time
-
-    plan = plan_walk((0.2, 0.0, 0.0), 30, CFG)
-    t0 = time.perf_counter()
-    for k in range(1000):
-        plan.window(k, 101)
-    assert (time.perf_counter() - t0) / 1000 < 1e-3
-
-
 def test_sole_matrices_equal_foot_poses():
     from zmpwalk.gait.plan import plan_walk
 

@@ -267,7 +267,9 @@ def test_dropped_connection_is_a_clear_error_and_keeps_log_and_metrics(sock, tmp
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert "LolaConnectionError" in m["error"]
     rows = (tmp_path / "run" / "log.csv").read_text().splitlines()
-    assert len(rows) > 100  # header + the ticks before the drop
+    # the ticks before the drop are all kept, and the metrics count the same ticks (how many
+    # frames the stand-up and the engine's set-up take depends on the machine's load)
+    assert len(rows) > 1 and m["log_rows"] == len(rows) - 1 == m["ticks"]
 
 
 def test_parse_robot_and_no_server():

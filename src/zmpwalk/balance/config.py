@@ -26,13 +26,6 @@ class BalanceConfig:
         doc="fraction of the planned joint load pre-compensated (q_des - J^T f / kp, eq. B5) on "
         "the (pitch, roll) joints of the loaded legs",
     )  # fmt: skip
-    load_split: str = param(
-        "measured", choices=("measured", "ramp"),
-        doc="double support: pre-load the legs by the measured (FSR) load split, or ramp from the "
-        "measured split after touch-down to the planned one at lift-off (no jump at the "
-        "changes of support; ~1 mm closer in y on flat ground, but a fall on rough ground at "
-        "0.21 m/s: docs/design/walking.md, \"Executable commands\")",
-    )  # fmt: skip
     dcm_damping: float = param(
         1.0, gt=0.05, le=5.0,
         doc="damping ratio of the capture-point error poles on the lagging ZMP (eq. B3)",
@@ -83,18 +76,6 @@ class BalanceConfig:
     step_margin: float = param(
         0.02, ge=0.0, le=0.1,
         doc="capture-point error at touchdown the next foot's ankle absorbs without stepping [m]",
-    )  # fmt: skip
-    step_rule: str = param(
-        "touchdown", choices=("touchdown", "grown"),
-        doc="landing correction: 'touchdown' = the capture-point deviation expected at touchdown "
-        "with the ankle at its limit, when it exceeds what the ankle holds by step_excess "
-        "(balance/stepping.py); 'grown' = the deviation grown to touchdown while the CoP "
-        "demand is step_trigger outside the sole (the first design)",
-    )  # fmt: skip
-    push_detection: str = param(
-        "encoder", choices=("encoder", "estimate"),
-        doc="capture-point deviation the touchdown rule uses: the encoder CoM and its two-tick "
-        "velocity (sees a push within a tick) or the estimator's state (60-100 ms late)",
     )  # fmt: skip
     step_excess: tuple[float, float] = param(
         (0.01, 0.02), ge=0.0, le=0.3,

@@ -48,12 +48,11 @@ from zmpwalk.nao import kinematics, rotations
 __all__ = [
     "capture_point",
     "dcm_gain",
-    "error_poles",
+
     "cart_table_zmp",
     "double_support_split",
     "clip_to_sole",
     "leg_torques",
-    "capture_step_offset",
 ]
 
 
@@ -91,14 +90,6 @@ def dcm_gain(omega: float, lag: float, damping: float) -> float:
         )
     omega_n = (1.0 / lag - omega) / (2.0 * damping)
     return 1.0 + lag * omega_n**2 / omega
-
-
-def error_poles(omega: float, lag: float, gain: float) -> np.ndarray:
-    """Eigenvalues of (B2) [1/s] for the capture-point gain ``gain`` (for checks and docs)."""
-    if lag == 0.0:
-        return np.array([omega * (1.0 - gain)])
-    a = np.array([[omega, -omega], [gain / lag, -1.0 / lag]])
-    return np.linalg.eigvals(a)
 
 
 def double_support_split(p: np.ndarray, left: np.ndarray, right: np.ndarray):
@@ -180,18 +171,3 @@ def leg_torques(
         _moment(pitch, ankle, r, f),
         _moment((foot[0], foot[3], foot[6]), ankle, r, f),
     ])  # fmt: skip
-
-
-def capture_step_offset(
-    xi_error: np.ndarray, omega: float, time_left: float, ankle_margin: np.ndarray
-) -> np.ndarray:
-    """Footstep offset (2,) [m] that lands on the capture point's deviation from the plan.
-
-    ``xi_error`` (2,): capture point minus its planned value now; it grows as
-    ``e^(omega t)`` while the ZMP stays on the plan (B1), so at touchdown ``time_left`` [s]
-    from now it is ``xi_error e^(omega time_left)``. The part the ankles can still absorb,
-    ``ankle_margin`` (2,) [m] per axis (the CoP travel left in the sole), is not stepped for.
-    """
-    grown = np.asarray(xi_error, dtype=float) * math.exp(omega * max(time_left, 0.0))
-    margin = np.asarray(ankle_margin, dtype=float)
-    return np.sign(grown) * np.maximum(np.abs(grown) - margin, 0.0)

@@ -1,8 +1,14 @@
 """The balance layer's per-tick state: capture-point feedback to a CoP realised on the servos.
 
-Each tick (:meth:`BalanceLayer.apply`), from the commanded CoM state ``x_cmd`` (the predictive
-controller's plan, integrated by the engine) and the estimated deviation ``d = x_est - x_cmd``
-(delay filter + bias observer, scaled by ``engine.feedback_gain``):
+One stage of the walk engine's tick (``docs/design/tick.md``): :meth:`BalanceLayer.update`
+takes a :class:`BalanceInput` (what the tick sensed, planned and commanded) and returns a
+:class:`BalanceDecision` (the ZMP to realise, the landing correction and the re-timing request
+for the swing, the commanded CoM's correction after a corrected landing, whether the ankles
+hold); :meth:`BalanceLayer.realise` turns the decided ZMP into joint targets on the whole-body
+IK's posture. The engine writes none of the layer's fields. From the commanded CoM state
+``x_cmd`` (the predictive controller's plan, integrated by the engine) and the estimated
+deviation ``d = x_est - x_cmd`` (delay filter + bias observer, scaled by
+``engine.feedback_gain``):
 
 1. the ZMP to realise: the plan's cart-table ZMP plus the capture-point feedback,
    ``p = p_cmd + k (xi(d)) + k_i sum(xi(d)) Ts`` (eqs. 3, B1-B3; ``k`` per axis from the
@@ -14,13 +20,14 @@ controller's plan, integrated by the engine) and the estimated deviation ``d = x
    loaded leg (the shared hip yaw-pitch is left alone).
 
 :meth:`step_offset` gives the swinging foot's landing correction when the ankle cannot hold
-the capture point: by default (``step_rule = "touchdown"``) on the encoder capture point
+the capture point: the touchdown rule on the encoder capture point
 (:meth:`observe`), the deviation expected at touchdown with the CoP at the sole edge, less what
 the next support can absorb (:mod:`zmpwalk.balance.stepping`, S1-S2).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -30,7 +37,67 @@ from zmpwalk.balance.config import BalanceConfig
 from zmpwalk.nao import description as nao
 from zmpwalk.nao.whole_body import inverse_pose
 
-__all__ = ["BalanceLayer"]
+__all__ = ["BalanceLayer", "BalanceInput", "BalanceDecision", "Swing"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Swing:
+    """The swing in progress at this tick: its ``step`` index, ``phase`` in [0, 1] (re-timed
+    swings: the warped phase) and ``time_left`` [s] to its touchdown."""
+
+    step: int
+    phase: float
+    time_left: float
+
+
+@dataclasses.dataclass(frozen=True)
+class BalanceInput:
+    """What the balance stage reads (world frame, SI units).
+
+    ``com_enc`` (2,): the encoder CoM of this tick; ``x_sensed`` (2, 3): the commanded CoM
+    state the sensors of this tick answer to (before this tick's integration);
+    ``encoder_gain``: ``engine.feedback_gain`` (0: no sensor reaches the layer);
+    ``support_switched``: the legged odometry moved its base to a new support foot this tick;
+    ``x_cmd`` (2, 3): the commanded CoM state for the next tick and ``deviation`` (2, 3) the
+    estimated one, ``feedback_gain (x_est - x_cmd)``; ``both_on_ground``: this tick is in double
+    support; ``swing``: the swing in progress (None in double support); ``landing_applied``
+    (2,): the landing correction the plan took for the last corrected swing (what the step
+    limits let through).
+    """
+
+    com_enc: np.ndarray
+    x_sensed: np.ndarray
+    encoder_gain: float
+    support_switched: bool
+    x_cmd: np.ndarray
+    deviation: np.ndarray
+    both_on_ground: bool
+    swing: Swing | None
+    landing_applied: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class BalanceDecision:
+    """What the balance stage decides this tick.
+
+    ``zmp_demand`` (2,): the ZMP to realise (plan plus capture-point feedback, B1-B3);
+    ``com_correction`` (2, 3): added to the commanded CoM state (a corrected step landed:
+    ``landing_replan``), zeros otherwise; ``step_offset`` (2,) or None: the swing's landing
+    correction (S1-S3; None: keep the landing); ``retime``: (deviation (2,), ankle reach (2,),
+    axes (2,) bool) when the swing should be re-timed (T4), else None; ``inward`` (2,): unit
+    vector from the swing foot towards the support foot (None: no swing); ``saturated``: the
+    support ankle could not hold the capture point at the last :meth:`BalanceLayer.realise`
+    (the tick before); ``hold_feedback``: the next tick's controller
+    gets no sensed ZMP error (a push being recovered, ``push_hold_s``).
+    """
+
+    zmp_demand: np.ndarray
+    com_correction: np.ndarray
+    step_offset: np.ndarray | None
+    retime: tuple | None
+    inward: np.ndarray | None
+    saturated: bool
+    hold_feedback: bool
 
 _PITCH_ROLL = slice(1, 6)  # leg joints carrying the load: all but the shared hip yaw-pitch
 _IS_PITCH = np.array([False, True, False, True, True, False])  # LEG_JOINTS order
@@ -113,17 +180,12 @@ class BalanceLayer:
         self.zmp_demand = p + self._axis * feedback
         return self.zmp_demand
 
-    def _cops(
-        self, p: np.ndarray, soles: dict, contact: tuple[str, ...], loads, progress=None
-    ) -> dict:
+    def _cops(self, p: np.ndarray, soles: dict, contact: tuple[str, ...], loads) -> dict:
         """Per loaded foot: (load fraction, CoP in the world (2,)) for a total ZMP ``p``.
 
         In double support the load fraction is the measured one (``loads`` (left, right) [N],
         the FSR totals) when given: a foot that has not landed yet must not be bent for a load
-        it does not carry (it would land on its edge). With ``progress`` (the fraction of the
-        double support elapsed, ``load_split = "ramp"``) it moves from the measured split to the
-        planned one (``p``'s) as the double support goes on, so that it joins the single
-        supports on both sides without a jump (:mod:`zmpwalk.engine.transitions`).
+        it does not carry (it would land on its edge).
         """
         if len(contact) == 1:
             side = contact[0]
@@ -132,27 +194,31 @@ class BalanceLayer:
             p, soles["left"][:2, 3], soles["right"][:2, 3]
         )
         if loads is not None and loads[0] + loads[1] > 1.0:
-            measured = float(loads[0] / (loads[0] + loads[1]))
-            lam = 0.0 if progress is None else min(max(progress, 0.0), 1.0)
-            w = measured + lam * (float(w) - measured)
+            w = float(loads[0] / (loads[0] + loads[1]))
         return {
             "left": (w, design.clip_to_sole(cop_l, soles["left"], *self.half)),
             "right": (1.0 - w, design.clip_to_sole(cop_r, soles["right"], *self.half)),
         }
 
-    def apply(
+    def realise(
         self, q: np.ndarray, torso: np.ndarray, soles: dict, contact: tuple[str, ...],
-        x_cmd: np.ndarray, deviation: np.ndarray, loads=None, progress=None,
+        x_cmd: np.ndarray, zmp_demand: np.ndarray, loads, stiffness: float,
     ) -> np.ndarray:  # fmt: skip
-        """Joint targets (26,) realising the balance ZMP from the IK posture ``q`` (26,).
+        """Joint targets (26,) realising the decided ZMP ``zmp_demand`` (2,) from the IK
+        posture ``q`` (26,): kept inside the support (clipped to the sole, or shared between
+        the feet), then each loaded leg bent for the servo deflection its load will cause
+        (B4-B5, with the joint ``stiffness`` [N m/rad] the load feedforward assumes: the online
+        estimate, :mod:`zmpwalk.balance.stiffness`). Also notes whether the support ankle can
+        hold the capture point (``saturated``; the support the next :meth:`update`'s step rule
+        reads).
 
         ``torso`` (4x4, world): the commanded torso pose ``q`` was solved for; ``soles``: world
         poses (4x4) of the sole centres; ``contact``: the loaded feet; ``x_cmd`` (2, 3) the
-        commanded CoM state and ``deviation`` (2, 3) the estimated one, both for this command;
-        ``progress``: the double support's elapsed fraction (:meth:`_cops`; None: measured split).
+        commanded CoM state (after the decision's correction); ``loads`` (left, right) [N],
+        the FSR totals (the double support's load split).
         """
-        p = self.zmp_command(x_cmd, deviation)
-        cops = self._cops(p, soles, contact, loads, progress)
+        self.stiffness = stiffness
+        cops = self._cops(zmp_demand, soles, contact, loads)
         total = sum(w * c for w, c in cops.values())
         self.zmp_target = total
         self.saturated = False  # can the support's ankle hold the capture point?
@@ -181,9 +247,32 @@ class BalanceLayer:
             out[idx[_PITCH_ROLL]] -= (scale * tau)[_PITCH_ROLL]
         return out
 
+    def update(self, inp: BalanceInput) -> BalanceDecision:
+        """The balance stage of one tick (:class:`BalanceInput` -> :class:`BalanceDecision`):
+        the encoder capture point (S1 on its deviation), the swing's re-timing request (T4) and
+        landing correction (S1-S3) on the support the last :meth:`realise` held, the commanded
+        CoM's correction after a corrected landing, and the ZMP to realise (B1-B3)."""
+        if inp.support_switched:  # the encoder CoM's base moves (balance/stepping.py)
+            self.encoder_xi.rebase()
+        self.observe(inp.com_enc, inp.x_sensed, inp.encoder_gain)
+        self.applied = np.asarray(inp.landing_applied, dtype=float)
+        retime = offset = None
+        if inp.swing is not None:
+            retime = self.timing_state()
+            offset = self.step_offset(inp.swing.step, inp.swing.phase, inp.swing.time_left)
+        inward = self.inward()
+        jump = self.landing_ramp(inp.both_on_ground, inp.deviation)
+        correction = np.zeros((2, 3)) if jump is None else jump
+        demand = self.zmp_command(inp.x_cmd + correction, inp.deviation - correction)
+        return BalanceDecision(
+            zmp_demand=demand.copy(), com_correction=correction, step_offset=offset,
+            retime=retime, inward=inward, saturated=self.saturated,
+            hold_feedback=self._recovering > 1,  # the next tick's observe counts one down
+        )  # fmt: skip
+
     def observe(self, com_enc: np.ndarray, x_cmd: np.ndarray, gain: float = 1.0) -> None:
         """Feed this tick's encoder CoM (2,) [m, world] and commanded CoM state (2, 3): the
-        early capture-point deviation of the step rule (``push_detection = "encoder"``), scaled
+        early capture-point deviation of the step rule (it sees a push within a tick), scaled
         by ``gain`` (``engine.feedback_gain``: 0 = no sensor reaches the layer)."""
         self.encoder_xi.update(com_enc, x_cmd)
         self._encoder_gain = float(gain)
@@ -196,9 +285,7 @@ class BalanceLayer:
         return self._recovering > 0
 
     def _step_deviation(self) -> np.ndarray:
-        if self.cfg.push_detection == "encoder":
-            return self._encoder_gain * self.encoder_xi.deviation
-        return self.xi_error
+        return self._encoder_gain * self.encoder_xi.deviation
 
     def _reach(self, lead: bool = False):
         """(deviation e (2,), what the support ankle holds (2,), axes stepping (2,) bool); with
@@ -231,16 +318,10 @@ class BalanceLayer:
         cfg = self.cfg
         if not (cfg.step_timing and cfg.step_adjustment) or self._support is None:
             return None
-        if cfg.step_rule != "touchdown":
-            return None
         e, reach, axes = self._reach()
         axes = axes & (np.abs(e) > reach + cfg.timing_excess)
         axes = axes & np.array(["x" in cfg.timing_axes, "y" in cfg.timing_axes])
         return (e, reach, axes) if axes.any() else None
-
-    def deviation_sign(self) -> np.ndarray:
-        """Sign (2,) of the step rule's capture-point deviation (where a step would go)."""
-        return np.sign(self._step_deviation())
 
     def _touchdown_offset(self, time_left: float, swing_phase: float):
         """(offset (2,), axes stepping (2,) bool) of the touchdown rule (S1-S2); the trigger
@@ -261,28 +342,19 @@ class BalanceLayer:
     def step_offset(self, step: int, swing_phase: float, time_left: float) -> np.ndarray | None:
         """Landing correction (2,) [m] of the swinging foot, or ``None`` to keep the landing.
 
-        Before ``step_freeze`` of the swing. ``step_rule = "touchdown"``: where the capture-point
+        Before ``step_freeze`` of the swing, the touchdown rule: where the capture-point
         deviation (from ``step_lead_phase`` on: ``step_lead_s`` ahead, S3) exceeds what the
-        support ankle can hold by ``step_excess``, the deviation
-        expected at touchdown less ``step_margin`` (:mod:`~zmpwalk.balance.stepping`, S1-S2);
-        ``"grown"``: while the CoP is saturated, the deviation grown to touchdown less
-        ``step_margin`` (:func:`~zmpwalk.balance.design.capture_step_offset`). Bounded by
-        ``step_max``; the largest correction of swing ``step`` is held until it lands, or with
-        ``step_relax_s`` > 0 (touchdown rule) shrinks to what is still needed (:meth:`_relaxed`).
+        support ankle can hold by ``step_excess``, the deviation expected at touchdown less
+        ``step_margin`` (:mod:`~zmpwalk.balance.stepping`, S1-S2). Bounded by ``step_max``; the
+        largest correction of swing ``step`` is held until it lands, or with ``step_relax_s`` > 0
+        shrinks to what is still needed (:meth:`_relaxed`).
         """
         if not self.cfg.step_adjustment or swing_phase > self.cfg.step_freeze:
             return None
         held_step, held = self._held
         if held_step != step:
             held = np.zeros(2)
-        grown, axes = np.zeros(2), np.zeros(2, dtype=bool)
-        if self.cfg.step_rule == "touchdown":
-            grown, axes = self._touchdown_offset(time_left, swing_phase)
-        elif self.saturated:
-            grown = design.capture_step_offset(
-                self.xi_error, self.omega, time_left, np.full(2, self.cfg.step_margin)
-            )
-            axes = self.saturated_axes  # step only where the ankle gave up
+        grown, axes = self._touchdown_offset(time_left, swing_phase)
         need = np.clip(grown, -self.cfg.step_max, self.cfg.step_max)
         raised = np.zeros(2, dtype=bool)
         if axes.any():
@@ -292,7 +364,7 @@ class BalanceLayer:
             held = np.where(raised, grown, held)  # never step back
         self._held = (step, held)
         landing = held
-        if self.cfg.step_relax_s > 0.0 and self.cfg.step_rule == "touchdown" and held.any():
+        if self.cfg.step_relax_s > 0.0 and held.any():
             landing = self._relaxed(step, held, need, raised)
         self._landing = (step, landing)
         return landing

@@ -174,18 +174,21 @@ def choose_touchdown(
     return int(ticks[-1]) if best is None else int(best)
 
 
-def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, foot) -> int:
+def retime_swing(
+    clock, omega, inward, cfg, state, step, k, tick, phase, base, elapsed, foot
+) -> int:
     """Re-time swing ``step`` (a :class:`~zmpwalk.gait.plan.Step`) after a push (T4): ``clock``
-    the walk's :class:`StepClock`, ``layer`` its :class:`~zmpwalk.balance.layer.BalanceLayer`,
-    ``cfg`` the whole configuration, ``state`` the layer's
-    :meth:`~zmpwalk.balance.layer.BalanceLayer.timing_state` (not None: an axis asks for a
+    the walk's :class:`StepClock`, ``omega`` the cart-table's natural frequency [1/s],
+    ``inward`` the unit vector (2,) from the swing foot to the support foot (the balance
+    decision's), ``cfg`` the whole configuration, ``state`` the decision's re-timing request
+    (:meth:`~zmpwalk.balance.layer.BalanceLayer.timing_state`, not None: an axis asks for a
     step); now plan tick ``k``, real tick ``tick``, swing ``phase``, the landing ``base``
     before any balance correction, ``elapsed`` real ticks since lift-off, the foot at ``foot``
     (2,). Returns the plan tick to go on from."""
     bal, gait, ts = cfg.balance, cfg.gait, cfg.model.ts
     e, reach, axes = state
     e = np.where(axes, e, 0.0)
-    inward = None if bal.step_inward else layer.inward()
+    inward = None if bal.step_inward else inward
     room = step_room(step.support, base, np.sign(e), bal.step_max, gait, inward)
     catch, later = room.copy(), np.zeros(2)
     planned = clock.remaining(k, step.ss_end)
@@ -202,7 +205,7 @@ def retime_swing(clock, layer, cfg, state, step, k, tick, phase, base, elapsed, 
     hi = max(round(bal.timing_max_single_s / ts) - elapsed, planned)
     n = choose_touchdown(
         e, reach, np.full(2, bal.step_margin), bal.timing_room * room, bal.timing_room * catch,
-        later, layer.omega, range(max(min(lo, planned), 1), hi + 1), planned, ts, foot,
+        later, omega, range(max(min(lo, planned), 1), hi + 1), planned, ts, foot,
         np.array([base.x, base.y]), bal.timing_foot_speed,
     )  # fmt: skip
     return _land_in(clock, step, k, tick, phase, planned, n)

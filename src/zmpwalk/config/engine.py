@@ -105,12 +105,6 @@ class EngineConfig:
         doc="re-anchor the plan on the support foot measured by legged odometry at each change "
         "of support, and map the CoM / ZMP through it (false: the open-loop plan of before)",
     )
-    measure_from: str = param(
-        "odometry", choices=("plan", "odometry"),
-        doc="anchored walks: map the encoder CoM and the FSR ZMP to the walk's frame through the "
-        "odometry's support foot, or through the plan's feet in contact (0.14 m/s, seed 0: y "
-        "RMSE 17.6 vs 20.3 mm)",
-    )  # fmt: skip
     odometry_heading: str = param(
         "imu", choices=("imu", "encoders"),
         doc="legged odometry's heading: the IMU's orientation, or chained through the encoders",

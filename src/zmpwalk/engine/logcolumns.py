@@ -56,7 +56,9 @@ def read_columns(
     out.qp_status_counts, out.rows = {}, 0
     try:
         header = pd.read_csv(path, nrows=0).columns
-    except (FileNotFoundError, pd.errors.EmptyDataError):
+    except (FileNotFoundError, pd.errors.EmptyDataError):  # no tick was logged: empty columns
+        for c in columns:
+            out[c] = np.empty(0, dtype=np.float64 if c in TIME_COLUMNS else np.float32)
         return out
     present = [c for c in columns if c in header]
     text = [c for c in (COL.qp_status,) if c in header]

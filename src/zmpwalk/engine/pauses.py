@@ -2,11 +2,13 @@
 pauses in the hot path").
 
 Python collects cyclic garbage when allocations pass a threshold, at whatever moment that
-happens: inside a tick, a full collection walks every tracked object, milliseconds after a long
-set-up. :class:`CollectorOutsideTicks` freezes what the set-up built (``gc.freeze()``: moved to
-a permanent generation no collection visits), switches the automatic collector off for the
-loop and collects the young generations itself in the loop's slack, after a tick's command was
-sent (:meth:`between_ticks`); the collector is back as it was when the loop ends.
+happens: inside a tick, a full collection walks every tracked object, 100-150 ms after the
+set-up of a walk on this project's machine. :class:`CollectorOutsideTicks` freezes what the
+set-up built (``gc.freeze()``: moved to a permanent generation no collection visits, after a
+collection of the young generations only: a full one would hold a robot that already stands for
+as long), switches the automatic collector off for the loop and collects the young generations
+itself in the loop's slack, after a tick's command was sent (:meth:`between_ticks`); the
+collector is back as it was when the loop ends.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ class CollectorOutsideTicks:
 
     def __enter__(self) -> CollectorOutsideTicks:
         self._was_enabled = gc.isenabled()
-        gc.collect()
+        gc.collect(1)
         gc.freeze()
         gc.disable()
         return self

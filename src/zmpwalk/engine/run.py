@@ -53,13 +53,13 @@ from zmpwalk.engine.harness import (
     warn,
     write_json_atomic,
 )
-from zmpwalk.engine.record import LOG_COLUMNS
 from zmpwalk.engine.logcolumns import read_columns
 from zmpwalk.engine.pauses import CollectorOutsideTicks
+from zmpwalk.engine.record import LOG_COLUMNS
 from zmpwalk.engine.runlog import RunLog
 from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.geometry import mean_angle, yaw_of
-from zmpwalk.sim.mujoco.disturbances import Push
+from zmpwalk.nao.disturbances import Push
 
 __all__ = ["run_walk", "RUN_LOG_COLUMNS", "new_run_dir", "push_record", "to_json"]
 
@@ -185,7 +185,7 @@ def run_walk(
         target: walk to this torso pose (x, y, theta) of the start frame and stop there.
         viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
             walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
-        backend: the robot (:mod:`zmpwalk.engine.backends`; default the simulator). Every
+        backend: the robot (:mod:`zmpwalk.backends`; default the simulator). Every
             design is retimed to its control period (:func:`zmpwalk.engine.period.retime`);
             truth columns are filled only where it has them (``Robot.has_truth``).
 
@@ -202,15 +202,13 @@ def run_walk(
     out = Path(out_dir)
     pushes = _check_arguments(cfg, pushes, out)
     stream = sys.stderr if stream is None else stream
-    if viewer:
-        from zmpwalk.sim.mujoco.robot import has_display
-
-        if not has_display():
-            warn(stream, "no display for the viewer, running headless")
-            viewer = False
-    from zmpwalk.engine.backends import SimBackend, configured
+    from zmpwalk.backends import SimBackend
+    from zmpwalk.engine.period import configured
 
     backend = SimBackend() if backend is None else backend
+    if viewer and not backend.has_display():
+        warn(stream, "no display for the viewer, running headless")
+        viewer = False
     cfg = configured(cfg, backend)
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:

@@ -1,18 +1,11 @@
 """Continuous commands across changes of support (docs/design/walking.md, "Executable commands").
 
-Two things used to switch in one tick when a foot lifted off or touched down:
-
-- the frame the swing foot is placed in: the *measured* torso (IMU + support-leg kinematics,
-  ``engine.swing_in_measured_torso``) during single support, the *commanded* one otherwise. The
-  two differ by the torso's sway on the compliant servos (up to ~0.1 rad, a few centimetres at the
-  foot), so the swing leg's joint targets jumped at lift-off and touch-down.
-  :func:`swing_frame_weight` ramps the measured frame in over the first ``blend`` of the swing and
-  out over its last ``blend``; :func:`blend_pose` interpolates the two torso poses;
-- the load each leg is pre-compensated for by the balance layer (``q - J^T f / kp``): the delayed
-  FSR loads in double support, all or nothing in single support. :func:`double_support_progress`
-  gives the balance layer the fraction of the double support elapsed, with which it moves from the
-  measured split (right after touch-down: a foot not yet down carries nothing) to the planned one
-  (at lift-off: the new support carries everything, as in the single support that follows).
+The frame the swing foot is placed in: the *measured* torso (IMU + support-leg kinematics,
+``engine.swing_in_measured_torso``) during single support, the *commanded* one otherwise. The two
+differ by the torso's sway on the compliant servos (up to ~0.1 rad, a few centimetres at the
+foot), so switched in one tick the swing leg's joint targets would jump at lift-off and
+touch-down: :func:`swing_frame_weight` ramps the measured frame in over the first ``blend`` of the
+swing and out over its last ``blend``; :func:`blend_pose` interpolates the two torso poses.
 """
 
 from __future__ import annotations
@@ -20,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-__all__ = ["swing_frame_weight", "blend_pose", "double_support_progress"]
+__all__ = ["swing_frame_weight", "blend_pose"]
 
 
 def _smoothstep(x: float) -> float:
@@ -61,14 +54,3 @@ def blend_pose(commanded: np.ndarray, measured: np.ndarray, weight: float) -> np
     return out
 
 
-def double_support_progress(plan, k: int) -> float | None:
-    """Fraction (0-1) of the double support at tick ``k`` elapsed (``plan``: a
-    :class:`~zmpwalk.gait.plan.WalkPlan`); ``None`` if ``k`` is in single support. A double
-    support that runs to the end of the plan (the final stand) counts as ending there."""
-    run = plan.double_support_run(k)
-    if run is None:
-        return None
-    begin, end = run
-    if end == begin:
-        return 1.0
-    return (k - begin) / (end - begin)

@@ -38,15 +38,16 @@ import time
 
 import numpy as np
 
-from zmpwalk.balance import BalanceLayer
+from zmpwalk.balance.layer import BalanceDecision, BalanceInput, BalanceLayer, Swing
 from zmpwalk.balance.repetitive import RepetitiveCorrection, measured_local, step_phase
 from zmpwalk.balance.stiffness import StiffnessEstimator
 from zmpwalk.balance.timing import StepClock, retime_swing
 from zmpwalk.config import Config
 from zmpwalk.engine.controllers import build_controller
 from zmpwalk.engine.record import LOG_COLUMNS, TickRecord
+from zmpwalk.engine.stages import Command, Estimate, Feet, Posture, Reference, Sensed
 from zmpwalk.engine.stance import standing_posture
-from zmpwalk.engine.transitions import blend_pose, double_support_progress, swing_frame_weight
+from zmpwalk.engine.transitions import blend_pose, swing_frame_weight
 from zmpwalk.estimation.observer import EstimatorChain
 from zmpwalk.gait.anchoring import SteeredPlanner
 from zmpwalk.gait.footsteps import Footstep
@@ -141,7 +142,7 @@ class WalkEngine:
         self.ticks = 0  # real ticks walked
         self.clock = StepClock()  # step timing adjustment (balance/timing.py)
         self._swing_began = (None, 0)  # (step, real tick its swing began)
-        self._hooked = -1  # the plan tick of the last change of support handled
+        self._switched_at = -1  # the plan tick of the last change of support handled
         frame = robot.read()
         fs = self.plan.foot_state(0)
         first = self.plan.steps[0].support
@@ -151,7 +152,7 @@ class WalkEngine:
         self._anchor = eng.anchor_on_odometry and cfg.gait.anchored
         left, right = self.planner.start
         centre = (
-            0.5 * (left.x + right.x), 0.5 * (left.y + right.y), 0.5 * (left.theta + right.theta)
+            0.5 * (left.x + right.x), 0.5 * (left.y + right.y), mean_angle(left.theta, right.theta)
         )  # fmt: skip
         self.torso_in_stance = relative_pose(centre, self.odometry.torso(frame))
         self.target: tuple[float, float, float] | None = None
@@ -163,12 +164,16 @@ class WalkEngine:
         self.x_cmd = np.zeros((2, 3))
         self.x_cmd[:, 0] = com0
         self.estimator.reset(self.x_cmd)
-        self.u = np.zeros(2)
         self._kappa = cfg.engine.feedback_gain
         self._command_from_controlled = cfg.engine.command_from == "controlled"
         self.balance = None
         self._last_shift = None
         self._uncorrected = (None, None)  # (step, its target before any correction)
+        self._landing_applied = np.zeros(2)  # the last corrected swing's landing correction
+        self._hold_feedback = False  # the balance layer recovers a push: no sensed ZMP error
+        self._ankles_saturated = False  # the support ankle could not hold the last ZMP
+        self._frame = None  # this tick's sensor frame
+        self.stage_trace: list | None = None  # a list: each tick appends its stages' outputs
         self._kappa_plan = self._kappa
         if cfg.balance.enabled:
             self.balance = BalanceLayer(
@@ -236,24 +241,155 @@ class WalkEngine:
 
         return correct
 
-    def _correct_step(self, k: int, fs, window) -> None:
+    # ---------------------------------------------------------------- the stages of a tick
+    def _sense(self) -> Sensed:
+        """Stage ``sense``: read the robot."""
+        return Sensed(self.robot.read())
+
+    def _estimate(self, sensed: Sensed) -> Estimate:
+        """Stage ``estimate``: legged odometry (its base moved to the new support foot at a
+        change of support), the encoder CoM and the FSR ZMP in the world frame, the servo
+        stiffness estimate, and the estimated CoM state of this tick."""
+        frame, k, plan = sensed.frame, self.k, self.plan
+        switched, measured = self._switch_support(frame, k, plan)
+        fs = plan.foot_state(k)
+        com_level = encoder_com_level(frame, self.body.com(frame.q))[:2]
+        if self._anchor:  # through the odometry's support foot
+            com_enc = self.odometry.to_world(frame, com_level)
+            zmp_meas = self.odometry.to_world(frame, frame.zmp[:2])
+        else:  # the feet in contact where the open-loop plan has them
+            contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
+            off = level_to_world_offset(frame, self._planned(fs), contact)
+            com_enc = com_level + off
+            zmp_meas = frame.zmp[:2] + off
+        if self.stiffness is not None:  # eqs. K1-K3 on the targets sent last tick
+            self.stiffness.update(
+                frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
+                (frame.cop_left, frame.cop_right), self._servo_scale,
+            )  # fmt: skip
+        return Estimate(com_enc, zmp_meas, self.estimator.state, self.estimator.zmp,
+                        self.odometry.torso(frame), switched, measured)  # fmt: skip
+
+    def _switch_support(self, frame, k: int, plan) -> tuple[bool, Footstep | None]:
+        """At the first tick of a single support: move the odometry's base to the support foot
+        (the foot-to-foot transform measured at the end of the double support, both feet
+        loaded); returns (switched, the support foot as measured for the plan to anchor on, or
+        None). A touchdown measured too far from the plan (``gait.anchor_gate_*``: not a foot
+        on the ground) counts as landed where planned."""
+        if k == 0 or k == self._switched_at or plan.phase_at(k) == 0 or plan.phase_at(k - 1) != 0:
+            return False, None
+        self._switched_at = k  # a held plan clock (a lengthened swing) sees this tick again
+        step = _step_at(plan, k)
+        base, switches = self.odometry.pose, self.odometry.switches
+        pose = self.odometry.switch_support(frame, step.support.side)
+        planned = step.support
+        if not self._anchor:
+            return True, None
+        if self.odometry.switches == switches:  # the first step: the base did not change
+            return True, planned
+        # the measured step vs the planned one (the plan's previous support is the old base's)
+        gait = self.cfg.gait
+        before = plan.steps[step.index - 1].support
+        meas = relative_pose(base, pose)
+        want = relative_pose(
+            (before.x, before.y, before.theta), (planned.x, planned.y, planned.theta)
+        )
+        if (
+            math.hypot(meas[0] - want[0], meas[1] - want[1]) > gait.anchor_gate_m
+            or abs(meas[2] - want[2]) > gait.anchor_gate_rad
+        ):  # not a foot on the ground (a late touchdown): assume it landed as planned
+            self.odometry.pose = compose_pose(base, want)
+            self.rejected_anchors += 1
+            pose = self.odometry.pose
+        return True, Footstep(float(pose[0]), float(pose[1]), float(pose[2]), planned.side)
+
+    def _reference(self, estimate: Estimate) -> Reference:
+        """Stage ``reference`` (the gait): the plan grown to its horizon and re-anchored on
+        the measured support foot at a change of support; the window, feet and reference ZMP
+        of tick ``k``."""
+        k = self.k
+        if self.open_ended:
+            self.planner.extend(k)
+        self.planner.advance(k)
+        if estimate.measured_support is not None:
+            self.planner.anchor(k, estimate.measured_support)
+        plan = self.plan
+        window = plan.window(k, self.window_length)
+        return Reference(k, plan, window, plan.foot_state(k),
+                         np.array([window.zmp_x[0], window.zmp_y[0]]))  # fmt: skip
+
+    def _control(self, estimate: Estimate, ref: Reference) -> Command:
+        """Stage ``control``: the CoM jerk from the predictive controller (the hold planner's
+        while a swing is held for a push towards the support foot), the estimator fed with it,
+        the repetitive correction's learning, and the commanded CoM state for the next tick
+        (eq. 2)."""
+        x_est = estimate.x_est
+        x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
+        zmp_error = estimate.zmp_est - ref.zref
+        if self.balance is not None and self._hold_feedback:  # a push is being recovered
+            zmp_error = np.zeros(2)
+        t0 = time.perf_counter()
+        u = self.controller.step(x_ctrl, ref.window, zmp_error)  # also while held: its state
+        if (self.hold_planner is not None and self.clock.hold > 0
+                and self.clock.held_inward == ref.feet.step_index):  # fmt: skip
+            held = ref.plan.window(ref.k, self.hold_planner.length)
+            u = self.hold_planner.step(x_ctrl, held, zmp_error)
+        controller_us = (time.perf_counter() - t0) * 1e6
+        if not np.all(np.isfinite(u)):
+            raise FloatingPointError(
+                f"controller returned a non-finite jerk {u} at t = {ref.k * self.model.ts:.2f} s"
+            )
+        self.estimator.update(u, estimate.com_enc, estimate.zmp_meas)
+        if self.repetitive is not None:
+            self._learn_repetitive(ref.k, ref.zref)
+        x_from = x_ctrl if self._command_from_controlled else self.x_cmd
+        x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
+        deviation = self._kappa * (self.estimator.state - x_cmd)
+        return Command(u, x_cmd, self.x_cmd, deviation, controller_us)
+
+    def _balance(self, estimate: Estimate, ref: Reference, cmd: Command) -> BalanceDecision | None:
+        """Stage ``balance`` (:meth:`zmpwalk.balance.layer.BalanceLayer.update`)."""
+        if self.balance is None:
+            return None
+        fs, swing = ref.feet, None
+        if not fs.both_on_ground:
+            st = ref.plan.steps[fs.step_index]
+            phase = self.clock.phase(fs.step_index, self.ticks, fs.swing_phase)
+            swing = Swing(st.index, phase, self.clock.remaining(ref.k, st.ss_end) * self.model.ts)
+        return self.balance.update(BalanceInput(
+            com_enc=estimate.com_enc, x_sensed=cmd.x_sensed, encoder_gain=self._kappa,
+            support_switched=estimate.support_switched, x_cmd=cmd.x_cmd,
+            deviation=cmd.deviation, both_on_ground=fs.both_on_ground, swing=swing,
+            landing_applied=self._landing_applied,
+        ))  # fmt: skip
+
+    def _feet(self, estimate: Estimate, ref: Reference, decision) -> Feet:
+        """Stage ``feet`` (the gait): the swing re-timed and its landing corrected (eq. 36 on
+        the estimated ZMP error, plus the balance layer's step), then the feet of the next
+        tick on the plan clock."""
+        fs = ref.feet
+        if not fs.both_on_ground:
+            self._correct_step(ref, estimate, decision)
+        fs_next = self._next_foot_state()
+        support = "mean" if fs_next.both_on_ground else fs_next.support.side
+        return Feet(fs_next, fs_next.sole_matrices(), support)
+
+    def _correct_step(self, ref: Reference, estimate: Estimate, decision) -> None:
         """Move the swinging foot: eq. 36 on the predicted ZMP error (``gait.step_correction_*``)
-        plus the balance layer's capture-point step adjustment; none once the landing is frozen."""
+        plus the balance layer's capture-point step; none once the landing is frozen."""
+        fs, k = ref.feet, ref.k
         shift = np.zeros(2)
         if self.cfg.gait.step_correction_gain > 0:
             z_next = self.estimator.zmp
-            ref_next = np.array([window.zmp_x[1], window.zmp_y[1]])
+            ref_next = np.array([ref.window.zmp_x[1], ref.window.zmp_y[1]])
             bound = self.cfg.gait.step_correction_max
             kp = self.cfg.gait.step_correction_gain
             shift += np.clip(kp * (z_next - ref_next), -bound, bound)
-        elif self.balance is None:
+        elif decision is None:
             return
-        if self.balance is not None:
-            k = self._retime(k, fs)
-            phase = self.clock.phase(fs.step_index, self.ticks, fs.swing_phase)
-            end = self.plan.steps[fs.step_index].ss_end
-            time_left = self.clock.remaining(k, end) * self.cfg.model.ts
-            offset = self.balance.step_offset(fs.step_index, phase, time_left)
+        if decision is not None:
+            k = self._retime(k, fs, decision)
+            offset = decision.step_offset
             if offset is not None and offset.any():  # stepping on a push: the walk keeps
                 self.planner.cancel_stop_ramp(k)  # its full steps to the end
             if offset is None:
@@ -265,11 +401,11 @@ class WalkEngine:
                 self._uncorrected = (fs.step_index, self.plan.steps[fs.step_index].target)
             self._last_shift = key
             target = self.planner.correct_step(k, shift, kp=1.0)
-            if self.balance is not None and target is not None:  # what the limits let through
+            if decision is not None and target is not None:  # what the limits let through
                 first = self._uncorrected[1]
-                self.balance.applied = np.array([target.x - first.x, target.y - first.y])
+                self._landing_applied = np.array([target.x - first.x, target.y - first.y])
 
-    def _retime(self, k: int, fs) -> int:
+    def _retime(self, k: int, fs, decision) -> int:
         """Step timing (``balance.step_timing``, :func:`~zmpwalk.balance.timing.retime_swing`):
         land the swing sooner or later when that catches the capture point better; returns the
         plan tick to go on from (``self.k`` moves with it)."""
@@ -277,29 +413,16 @@ class WalkEngine:
         if self._swing_began[0] != st.index:
             self._swing_began = (st.index, self.ticks)
         phase = self.clock.phase(st.index, self.ticks, fs.swing_phase)
-        if phase > self.cfg.balance.step_freeze:
-            return k
-        state = self.balance.timing_state()
-        if state is None:  # no axis asks for a step: nothing to re-time (the usual tick)
-            return k
+        if phase > self.cfg.balance.step_freeze or decision.retime is None:
+            return k  # no axis asks for a step: nothing to re-time (the usual tick)
         self.planner.cancel_stop_ramp(k)  # pushed: the walk keeps its full steps to the end
         base = self._uncorrected[1] if self._uncorrected[0] == st.index else st.target
         self.k = retime_swing(
-            self.clock, self.balance, self.cfg, state, st, k, self.ticks, phase, base,
+            self.clock, self.balance.omega, decision.inward, self.cfg, decision.retime, st, k,
+            self.ticks, phase, base,
             self.ticks - self._swing_began[1], fs.trajectory.matrix(phase)[:2, 3],
         )  # fmt: skip
         return self.k
-
-    def _control(self, x_ctrl, window, zmp_error, fs) -> np.ndarray:
-        """The CoM jerk (2,): the controller's; while a swing is held for a push towards the
-        support foot (``balance.timing_inward``), the hold planner's (``balance.hold_planner``:
-        preview control on the held window) when there is one."""
-        u = self.controller.step(x_ctrl, window, zmp_error)  # also while held: keeps its state
-        if (self.hold_planner is not None and self.clock.hold > 0
-                and self.clock.held_inward == fs.step_index):  # fmt: skip
-            held = self.plan.window(self.k, self.hold_planner.length)
-            u = self.hold_planner.step(x_ctrl, held, zmp_error)
-        return u
 
     def _next_foot_state(self):
         """The plan's contact state at the next tick, on the plan clock (held while a swing is
@@ -311,32 +434,64 @@ class WalkEngine:
             fs_next = dataclasses.replace(fs_next, swing_phase=warped)
         return fs_next
 
-    def _observe(self, com_enc: np.ndarray, zmp_error: np.ndarray) -> np.ndarray:
-        """Feed the balance layer the encoder CoM (its early capture point, the step rule);
-        returns the sensed ZMP error for the controller (zero while the layer recovers a push
-        and ``balance.push_hold_s`` > 0)."""
-        if self.balance is None:
-            return zmp_error
-        self.balance.observe(com_enc, self.x_cmd, self._kappa)
-        return np.zeros(2) if self.balance.recovering else zmp_error
+    def _posture(self, sensed: Sensed, ref: Reference, feet: Feet, decision) -> Posture:
+        """Stage ``posture``: the whole-body IK (torso placement and analytical leg IK, the
+        actuation-error correction) for the commanded CoM, the balance layer's correction and
+        the repetitive correction's offset in it, on the next tick's feet."""
+        frame = sensed.frame
+        t_left, t_right = feet.soles["left"], feet.soles["right"]
+        yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
+        com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
+        offset = np.zeros((2, 3))
+        if self.repetitive is not None:
+            offset = self.repetitive.offset(step_phase(self.plan, feet.next.k))
+            com_target[:2] += offset[:, 0]
+        swing, measured_torso, blend = self._swing_frame(frame, ref.feet, feet.next)
+        sol = self.ik.solve(
+            com_target, t_left, t_right, yaw, feet.support, correct=self._correct(frame),
+            swing=swing, measured_torso=measured_torso, blend=blend,
+        )  # fmt: skip
+        return Posture(sol.q, sol.torso, com_target, offset, bool(sol.clipped))
 
-    def _landing_replan(self, fs, deviation: np.ndarray) -> np.ndarray:
-        """A corrected step landed (``balance.landing_replan``): move the commanded state by the
-        layer's ramp; returns the deviation from the moved state."""
-        if self.balance is None:
-            return deviation
-        jump = self.balance.landing_ramp(fs.both_on_ground, deviation)
-        if jump is None:
-            return deviation
-        self.x_cmd = self.x_cmd + jump
-        return deviation - jump
+    def _servo(self, sensed: Sensed, feet: Feet, posture: Posture, decision) -> np.ndarray:
+        """Stage ``servo``: the targets sent. The balance layer's ZMP realised on the posture
+        (B4-B5), the ankle stabilizer's IMU feedback, the softening of a robot stiffer than the
+        nominal one (K4) and the servos' speed limits (each when enabled)."""
+        frame, q_cmd, support = sensed.frame, posture.q, feet.support
+        if decision is not None:
+            contact = ("left", "right") if feet.next.both_on_ground else (support,)
+            stiffness = self.balance.stiffness if self.stiffness is None else (
+                self.stiffness.effective)  # fmt: skip
+            q_cmd = self.balance.realise(
+                q_cmd, posture.torso, feet.soles, contact, self.x_cmd, decision.zmp_demand,
+                (frame.load_left, frame.load_right), stiffness,
+            )  # fmt: skip
+            self._ankles_saturated = self.balance.saturated
+        if self.stabilizer.enabled:
+            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
+        if self.stiffness is not None:
+            self._soften_servos()
+            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
+        if self.rate_limiter is not None:
+            q_cmd = self.rate_limiter.limit(q_cmd, swing=feet.next.swing_side)
+        return q_cmd
 
-    def _learn_repetitive(self, k: int, zref: np.ndarray, frame) -> None:
+    def _soften_servos(self) -> None:
+        """The leg servos' stiffness command lowered to the nominal robot's (K4, when softened
+        through the servos)."""
+        scale = self.stiffness.servo_scale  # 1 unless softened through the servos
+        if scale != self._servo_scale and (abs(scale - self._servo_scale) > 1e-3 or scale == 1):
+            stiffness = self.robot.stiffness
+            stiffness[_SOFTENED] = self._leg_stiffness * scale
+            self.robot.set_stiffness(stiffness)
+            self._servo_scale = scale
+
+    def _learn_repetitive(self, k: int, zref: np.ndarray) -> None:
         """Feed the repetitive correction: this tick's reference, and the FSR ZMP of this tick
         (bias estimate removed), relative to the measured support foot, as the ZMP of the sample
         ``fsr_delay_samples`` earlier it shows; samples where the balance layer's ankles were
         saturated (a push) are not learned."""
-        rep = self.repetitive
+        rep, frame = self.repetitive, self._frame
         rep.record(k, zref, step_phase(self.plan, k))
         j = k - self._fsr_delay
         ph = rep.phase_of(j)
@@ -346,47 +501,7 @@ class WalkEngine:
         foot_pos = frame.foot_pos_left if ph.side == "left" else frame.foot_pos_right
         zmp = frame.zmp[:2] - np.asarray(self.estimator.bias)  # the level frame has world axes
         local = measured_local(zmp, foot_pos, yaw_of(foot_rot), ph.sign)
-        valid = self.balance is None or not self.balance.saturated
-        rep.observe(j, local, valid)
-
-    def _balance(self, q, torso, soles, fs_next, support, deviation, frame) -> np.ndarray:
-        """The balance layer's joint targets for the IK posture ``q`` (:mod:`zmpwalk.balance`)."""
-        contact = ("left", "right") if fs_next.both_on_ground else (support,)
-        loads = (frame.load_left, frame.load_right)
-        progress = None  # balance.load_split = "ramp": the double support's elapsed fraction
-        if self.cfg.balance.load_split == "ramp":
-            progress = double_support_progress(self.plan, fs_next.k)
-        return self.balance.apply(
-            q, torso, soles, contact, self.x_cmd, deviation, loads, progress
-        )
-
-    def _estimate_stiffness(self, frame) -> None:
-        """Feed the servo-stiffness estimate (eqs. K1-K3) and give the layer's load feedforward
-        the stiffness the robot shows (:mod:`zmpwalk.balance.stiffness`)."""
-        if self.stiffness is None:
-            return
-        self.stiffness.update(
-            frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
-            (frame.cop_left, frame.cop_right), self._servo_scale,
-        )  # fmt: skip
-        self.balance.stiffness = self.stiffness.effective
-        scale = self.stiffness.servo_scale  # 1 unless softened through the servos
-        if scale != self._servo_scale and (abs(scale - self._servo_scale) > 1e-3 or scale == 1):
-            stiffness = self.robot.stiffness
-            stiffness[_SOFTENED] = self._leg_stiffness * scale
-            self.robot.set_stiffness(stiffness)
-            self._servo_scale = scale
-
-    def _servo_targets(self, q_cmd, frame, support, swing) -> np.ndarray:
-        """The targets sent: the ankle stabilizer's IMU feedback, the softening of a robot
-        stiffer than the nominal one (K4), the servos' speed limits (each when enabled)."""
-        if self.stabilizer.enabled:
-            q_cmd = self.stabilizer.apply(q_cmd.copy(), frame.imu_gyro, frame.imu_rot, support)
-        if self.stiffness is not None:
-            q_cmd = self.stiffness.soften(q_cmd, frame.q, _SOFTENED)
-        if self.rate_limiter is not None:
-            q_cmd = self.rate_limiter.limit(q_cmd, swing=swing)
-        return q_cmd
+        rep.observe(j, local, not self._ankles_saturated)
 
     def _swing_frame(self, frame, fs, fs_next):
         """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
@@ -411,42 +526,6 @@ class WalkEngine:
         return fs_next.swing_side, self._measured_torso(frame, fs_next.support), blend
 
     # ---------------------------------------------------------------- walking where it is sent
-    def _odometry_hook(self, frame, k: int) -> None:
-        """At the first tick of a single support: move the odometry's base to the support foot
-        (the foot-to-foot transform measured at the end of the double support, both feet
-        loaded) and re-anchor the plan's remaining steps on it."""
-        plan = self.plan
-        if k == 0 or k == self._hooked or plan.phase_at(k) == 0 or plan.phase_at(k - 1) != 0:
-            return
-        self._hooked = k  # a held plan clock (a lengthened swing) sees this tick again
-        step = _step_at(plan, k)
-        base, switches = self.odometry.pose, self.odometry.switches
-        pose = self.odometry.switch_support(frame, step.support.side)
-        if self.balance is not None:  # the encoder CoM's base moves (balance/stepping.py)
-            self.balance.encoder_xi.rebase()
-        planned = step.support
-        if not self._anchor:
-            return
-        if self.odometry.switches == switches:  # the first step: the base did not change
-            self.planner.anchor(k, planned)
-            return
-        # the measured step vs the planned one (the plan's previous support is the old base's)
-        gait = self.cfg.gait
-        before = plan.steps[step.index - 1].support
-        meas = relative_pose(base, pose)
-        want = relative_pose(
-            (before.x, before.y, before.theta), (planned.x, planned.y, planned.theta)
-        )
-        if (
-            math.hypot(meas[0] - want[0], meas[1] - want[1]) > gait.anchor_gate_m
-            or abs(meas[2] - want[2]) > gait.anchor_gate_rad
-        ):  # not a foot on the ground (a late touchdown): assume it landed as planned
-            self.odometry.pose = compose_pose(base, want)
-            self.rejected_anchors += 1
-            pose = self.odometry.pose
-        measured = Footstep(float(pose[0]), float(pose[1]), float(pose[2]), planned.side)
-        self.planner.anchor(k, measured)
-
     def set_command(self, vx: float, vy: float, wz: float):
         """New walk command [m/s, m/s, rad/s] for the steps not yet started.
 
@@ -498,88 +577,49 @@ class WalkEngine:
         return tuple(float(v) for v in compose_pose(centre, self.torso_in_stance))
 
     def tick(self) -> TickRecord:
-        """Run one control period; returns the record of this tick (its truth fields unset)."""
+        """Run one control period, the stages of :data:`~zmpwalk.engine.stages.STAGES` in order;
+        returns the record of this tick (its truth fields unset)."""
         if self.finished:
             raise ValueError("the walk plan is finished; build a new engine to walk again")
         t_start = time.perf_counter()
-        k, robot = self.k, self.robot
-        frame = robot.read()
-        if self.open_ended:
-            self.planner.extend(k)
-        self.planner.advance(k)
-        self._odometry_hook(frame, k)
-        plan = self.plan
-        fs = plan.foot_state(k)
-        window = plan.window(k, self.window_length)
-        # --- measurements in the world frame (legged odometry)
-        com_level = encoder_com_level(frame, self.body.com(frame.q))[:2]
-        if self._anchor and self.cfg.engine.measure_from == "odometry":
-            com_enc = self.odometry.to_world(frame, com_level)
-            zmp_meas = self.odometry.to_world(frame, frame.zmp[:2])
-        else:  # the feet in contact where the (anchored or open-loop) plan has them
-            contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
-            off = level_to_world_offset(frame, self._planned(fs), contact)
-            com_enc = com_level + off
-            zmp_meas = frame.zmp[:2] + off
-        odom = self.odometry.torso(frame)
-        self._estimate_stiffness(frame)
-        # --- estimation and control
-        x_est = self.estimator.state
-        zmp_est = self.estimator.zmp
-        zref = np.array([window.zmp_x[0], window.zmp_y[0]])
-        x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
-        t0 = time.perf_counter()
-        u = self._control(x_ctrl, window, self._observe(com_enc, zmp_est - zref), fs)
-        controller_us = (time.perf_counter() - t0) * 1e6
-        if not np.all(np.isfinite(u)):
-            raise FloatingPointError(
-                f"controller returned a non-finite jerk {u} at t = {k * self.model.ts:.2f} s"
-            )
-        self.u = u
-        self.estimator.update(u, com_enc, zmp_meas)
-        if self.repetitive is not None:
-            self._learn_repetitive(k, zref, frame)
-        x_from = x_ctrl if self._command_from_controlled else self.x_cmd
-        self.x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
-        # deviation the balance layer acts on: the estimate for the commanded (next) state
-        deviation = self._landing_replan(fs, self._kappa * (self.estimator.state - self.x_cmd))
-        # --- feet: step correction (eq. 36, balance step adjustment) and the next tick's poses
-        if not fs.both_on_ground:
-            self._correct_step(k, fs, window)
-        fs_next = self._next_foot_state()
-        soles = fs_next.sole_matrices()
-        t_left, t_right = soles["left"], soles["right"]
-        support = "mean" if fs_next.both_on_ground else fs_next.support.side
-        yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
-        com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
-        offset = np.zeros((2, 3))
-        if self.repetitive is not None:
-            offset = self.repetitive.offset(step_phase(self.plan, fs_next.k))
-            com_target[:2] += offset[:, 0]
-        swing, measured_torso, blend = self._swing_frame(frame, fs, fs_next)
-        sol = self.ik.solve(
-            com_target, t_left, t_right, yaw, support, correct=self._correct(frame),
-            swing=swing, measured_torso=measured_torso, blend=blend,
-        )  # fmt: skip
-        q_cmd = sol.q
-        if self.balance is not None:
-            q_cmd = self._balance(q_cmd, sol.torso, soles, fs_next, support, deviation, frame)
-        q_cmd = self._servo_targets(q_cmd, frame, support, fs_next.swing_side)
+        trace = self.stage_trace
+        sensed = self._sense()
+        self._frame = sensed.frame
+        estimate = self._estimate(sensed)
+        ref = self._reference(estimate)
+        cmd = self._control(estimate, ref)
+        self.x_cmd = cmd.x_cmd
+        decision = self._balance(estimate, ref, cmd)
+        if decision is not None:
+            self.x_cmd = self.x_cmd + decision.com_correction
+            self._hold_feedback = decision.hold_feedback
+        feet = self._feet(estimate, ref, decision)
+        posture = self._posture(sensed, ref, feet, decision)
+        q_cmd = self._servo(sensed, feet, posture, decision)
+        if trace is not None:
+            trace.append((sensed, estimate, ref, cmd, decision, feet, posture, q_cmd))
         tick_us = (time.perf_counter() - t_start) * 1e6  # the engine's work, without the physics
-        robot.command(q_cmd)
+        self.robot.command(q_cmd)
         self._q_sent = q_cmd
-        robot.step()
+        self.robot.step()
         t_real = self.ticks * self.model.ts
         self.k += self.clock.advance()
         self.ticks += 1
+        return self._record(t_real, sensed.frame, estimate, ref, cmd, posture, tick_us)
+
+    def _record(self, t_real, frame, estimate, ref, cmd, posture, tick_us) -> TickRecord:
         info = self.controller.info()
         bias = self.estimator.bias
-        step = _step_at(plan, k)
+        fs, u = ref.feet, cmd.u
+        x_est, zmp_est, zmp_meas, com_enc = (estimate.x_est, estimate.zmp_est,
+                                             estimate.zmp_meas, estimate.com_enc)  # fmt: skip
+        step = _step_at(ref.plan, ref.k)
         command = (0.0, 0.0, 0.0) if step is None else step.command
+        odom, offset = estimate.odometry_torso, posture.com_offset
         return TickRecord(
             t=t_real, phase=int(fs.phase),
             step=-1 if fs.step_index is None else fs.step_index,
-            zmp_ref_x=zref[0], zmp_ref_y=zref[1],
+            zmp_ref_x=ref.zref[0], zmp_ref_y=ref.zref[1],
             zmp_meas_x=zmp_meas[0], zmp_meas_y=zmp_meas[1],
             zmp_est_x=zmp_est[0], zmp_est_y=zmp_est[1],
             com_enc_x=com_enc[0], com_enc_y=com_enc[1],
@@ -587,9 +627,9 @@ class WalkEngine:
             com_cmd_x=self.x_cmd[0, 0], com_cmd_y=self.x_cmd[1, 0],
             jerk_x=u[0], jerk_y=u[1], bias_est_x=bias[0], bias_est_y=bias[1],
             load_left=frame.load_left, load_right=frame.load_right,
-            controller_us=controller_us, tick_us=tick_us,
+            controller_us=cmd.controller_us, tick_us=tick_us,
             qp_active=info.get("qp_active", 0), qp_status=info.get("qp_status", ""),
-            ik_clipped=int(sol.clipped),
+            ik_clipped=int(posture.clipped),
             plan_left_x=fs.left.x, plan_left_y=fs.left.y,
             plan_right_x=fs.right.x, plan_right_y=fs.right.y,
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],

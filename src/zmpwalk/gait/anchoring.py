@@ -31,7 +31,6 @@ from zmpwalk.gait.envelope import envelope_clip
 from zmpwalk.gait.footsteps import CommandClip, Footstep, clip_to_reachable
 from zmpwalk.gait.footsteps import correct_step as _correct_step
 from zmpwalk.gait.plan import FootstepPlanner, Step, WalkPlan, build_steps
-from zmpwalk.gait.ramps import stop_factor
 
 __all__ = [
     "transform_footstep", "blend_footstep", "partial_anchor", "anchored_steps", "SteeredPlanner",
@@ -199,11 +198,10 @@ class SteeredPlanner(FootstepPlanner):
         return self.nominal_planner.final_stance()
 
     # ------------------------------------------------------------------ rebuilding
-    def _nominal_steps(self) -> list[Step]:
+    def _nominal_steps(self) -> Sequence[Step]:
         nom = self.nominal_planner
-        nom._k = max(nom._k, self._k)
         nom.advance(self._k)
-        return nom._steps
+        return nom.step_list()
 
     def _replan(self, first: int) -> None:
         """Steps ``first ..`` rebuilt on the current plan's support of step ``first``."""
@@ -233,7 +231,7 @@ class SteeredPlanner(FootstepPlanner):
                 steps[j + 1 :] = _moved_after(steps[j + 1 :], j, target.x - st.target.x,
                                               target.y - st.target.y)  # fmt: skip
         self._steps = steps
-        self._commands = list(self.nominal_planner._commands)
+        self._commands = list(self.nominal_planner.commands)
         self._plan = self._sampled(self._steps)
 
     def _grow(self, until: int) -> None:
@@ -284,10 +282,8 @@ class SteeredPlanner(FootstepPlanner):
         commands = [tuple(float(v) for v in c) for c in commands]
         if not commands or commands[-1] != (0.0, 0.0, 0.0):
             raise ValueError("step commands must end with the closing step's (0, 0, 0)")
-        nom._commands = nom._commands[:first] + commands
-        nom.n_steps = self.n_steps = len(nom._commands)
-        nom.per_step = True
-        nom._replan(first)
+        nom.replace_commands(first, commands, per_step=True)
+        self.n_steps = nom.n_steps
         self._replan(first)
 
     def cancel_stop_ramp(self, k: int) -> bool:
@@ -299,14 +295,8 @@ class SteeredPlanner(FootstepPlanner):
         if self.stopped or not nom.stop_ramp_steps or nom.per_step:  # the usual call: cheap
             return False
         first = self.first_unstarted(k)
-        if first >= nom.n_steps - 1:
+        if not nom.cancel_stop_ramp(first):
             return False
-        n_walking = nom.n_steps - 1
-        for j in range(first, n_walking):
-            f = stop_factor(j, n_walking, nom.stop_ramp_steps)
-            nom._commands[j] = tuple(v / f for v in nom._commands[j])
-        nom.stop_ramp_steps = 0
-        nom._replan(first)
         self._replan(first)
         return True
 
@@ -322,10 +312,10 @@ class SteeredPlanner(FootstepPlanner):
         nom = self.nominal_planner
         if first >= nom.n_steps - 1 or first + ahead < nom.n_steps - 1:
             return False
-        last = nom._commands[-2] if nom.n_steps > 1 else (0.0, 0.0, 0.0)
-        nom._commands = nom._commands[:-1] + [last] * (more + 1) + [(0.0, 0.0, 0.0)]
-        nom.n_steps = self.n_steps = len(nom._commands)
-        nom._replan(first)
+        last = nom.commands[-2] if nom.n_steps > 1 else (0.0, 0.0, 0.0)
+        nom.replace_commands(first, [last] * (nom.n_steps - 1 - first + more + 1)
+                             + [(0.0, 0.0, 0.0)])  # fmt: skip
+        self.n_steps = nom.n_steps
         self._replan(first)
         return True
 
@@ -337,9 +327,8 @@ class SteeredPlanner(FootstepPlanner):
         nom = self.nominal_planner
         n = max(first + 1, 1)
         if n < nom.n_steps:
-            nom._commands = nom._commands[: n - 1] + [(0.0, 0.0, 0.0)]
-            nom.n_steps = self.n_steps = n
-            nom._replan(n - 1)
+            nom.replace_commands(n - 1, [(0.0, 0.0, 0.0)])
+            self.n_steps = nom.n_steps
             self._replan(n - 1)
         self.stopped = True
         return self.n_steps

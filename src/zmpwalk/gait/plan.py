@@ -38,7 +38,7 @@ from zmpwalk.gait.footsteps import (
 )
 from zmpwalk.gait.ramps import start_ramp, stop_factor, stop_ramp
 from zmpwalk.gait.swing import SwingTrajectory
-from zmpwalk.gait.timeline import Phase, PhaseTiming, phase_codes, sample_layout
+from zmpwalk.gait.timeline import Phase, PhaseTiming
 from zmpwalk.geometry import convex_hull, wrap_angle
 
 __all__ = [
@@ -250,21 +250,6 @@ class WalkPlan:
     def step_index_at(self, k: int) -> int:
         """The step in progress at tick ``k`` (in double support the next one; -1: none left)."""
         return self.locate(self.check_tick(k))[1]
-
-    def double_support_run(self, k: int) -> tuple[int, int] | None:
-        """(first, last) tick of the double support tick ``k`` is in, as one run of double-
-        support ticks (the start's stand and shift together, the final shift and stand
-        together); ``None`` in single support."""
-        seg = self.locate(self.check_tick(k))[0]
-        tm, n = self.timing, self.n_steps
-        if seg <= 1:
-            return 0, tm.initial_stand + tm.initial_shift - 1
-        j, double = divmod(seg - 2, 2)
-        if not double and seg != 2 + 2 * n:
-            return None
-        if seg == 2 + 2 * n or j == n - 1:
-            return tm.ss_begin(n - 1) + tm.single, self.n_samples - 1
-        return tm.ss_begin(j) + tm.single, tm.ss_begin(j + 1) - 1
 
     def first_step_after(self, k: int) -> int:
         """The first step whose single support begins after tick ``k`` (``n_steps``: none)."""
@@ -597,7 +582,7 @@ def _check_n_steps(n_steps: int) -> int:
     return int(n_steps)
 
 
-def _first_swing_side(command: Sequence[float]) -> str:
+def first_swing_side(command: Sequence[float]) -> str:
     vx, vy, wz = command
     if vy != 0.0:
         return "left" if vy > 0 else "right"
@@ -624,7 +609,7 @@ def build_steps(
         swing = other_side(steps[-1].swing_side)
     else:
         feet = {"left": start[0], "right": start[1]}
-        swing = _first_swing_side(commands[0])
+        swing = first_swing_side(commands[0])
     for j in range(len(steps), len(commands) if until is None else min(until, len(commands))):
         support = feet[other_side(swing)]
         target, reasons = next_footstep(support, commands[j], cfg)
@@ -688,7 +673,9 @@ class FootstepPlanner:
             isinstance(horizon_ticks, bool) or not isinstance(horizon_ticks, (int, np.integer))
             or horizon_ticks < 1
         ):  # fmt: skip
-            raise ValueError(f"horizon_ticks must be None or an integer >= 1, got {horizon_ticks!r}")
+            raise ValueError(
+                f"horizon_ticks must be None or an integer >= 1, got {horizon_ticks!r}"
+            )
         self.horizon_ticks = None if horizon_ticks is None else int(horizon_ticks)
         self.timing = PhaseTiming.from_config(self.cfg, ts)
         self.start = _check_stance(start) or standing_stance(cfg=self.cfg)
@@ -719,6 +706,38 @@ class FootstepPlanner:
     def commands(self) -> tuple[tuple[float, float, float], ...]:
         """The command of every step of the walk (after clipping and ramps)."""
         return tuple(self._commands)
+
+    def step_list(self) -> Sequence[Step]:
+        """The steps planned so far, not copied (for a planner built on this one: read only)."""
+        return self._steps
+
+    def replace_commands(
+        self, first: int, commands: Sequence[tuple[float, float, float]],
+        per_step: bool | None = None,
+    ) -> None:  # fmt: skip
+        """The commands of steps ``first ..`` replaced by ``commands`` (the walk then has
+        ``first + len(commands)`` steps; the last command should be the closing (0, 0, 0));
+        those steps are replanned. ``per_step``: the commands came per step (walking to a
+        target: no stop ramp is undone on them)."""
+        self._commands = self._commands[:first] + [tuple(float(v) for v in c) for c in commands]
+        self.n_steps = len(self._commands)
+        if per_step is not None:
+            self.per_step = bool(per_step)
+        self._replan(first)
+
+    def cancel_stop_ramp(self, first: int) -> bool:
+        """Steps ``first ..`` get their commands back in full (no ramp-down before the closing
+        step, ``gait.stop_ramp_steps``); per-step commands are kept as given. Returns whether
+        the commands changed."""
+        if not self.stop_ramp_steps or self.per_step or first >= self.n_steps - 1:
+            return False
+        n_walking = self.n_steps - 1
+        for j in range(first, n_walking):
+            f = stop_factor(j, n_walking, self.stop_ramp_steps)
+            self._commands[j] = tuple(v / f for v in self._commands[j])
+        self.stop_ramp_steps = 0
+        self._replan(first)
+        return True
 
     def _sampled(self, steps: Sequence[Step]) -> WalkPlan:
         return WalkPlan(self.cfg, self.timing, self.start, steps, self._clips, self.n_steps)

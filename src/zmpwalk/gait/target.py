@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.footsteps import Footstep, clip_command, next_footstep, other_side
-from zmpwalk.gait.plan import _first_swing_side
+from zmpwalk.gait.plan import first_swing_side
 
 __all__ = ["parse_target", "steps_to_target", "walk_frame", "RAMP_STEPS"]
 
@@ -86,7 +86,7 @@ def steps_to_target(
     for _ in range(max_steps):
         if swing is None:  # as the planner picks it from the first command
             ex, ey, eth = _local(walk_frame(start[0], cfg), target)
-            swing = _first_swing_side(clip_command(ex, ey, eth, cfg).applied)
+            swing = first_swing_side(clip_command(ex, ey, eth, cfg).applied)
         support = feet[other_side(swing)]
         ex, ey, eth = _local(walk_frame(support, cfg), target)
         if abs(ex) < tol_m and abs(ey) < tol_m and abs(eth) < tol_rad:

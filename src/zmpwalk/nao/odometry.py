@@ -25,7 +25,7 @@ from zmpwalk.nao.interface import SensorFrame
 
 __all__ = [
     "level_to_world_offset", "encoder_com_level", "planar_yaw", "compose_pose", "relative_pose",
-    "invert_pose", "foot_to_foot", "torso_in_foot", "LeggedOdometry",
+    "invert_pose", "foot_to_foot", "LeggedOdometry",
 ]  # fmt: skip
 
 
@@ -96,12 +96,6 @@ def foot_to_foot(frame: SensorFrame, from_side: str, to_side: str) -> np.ndarray
     a = (pa[0], pa[1], planar_yaw(ra))
     b = (pb[0], pb[1], planar_yaw(rb))
     return relative_pose(a, b)
-
-
-def torso_in_foot(frame: SensorFrame, side: str) -> np.ndarray:
-    """Measured planar pose (dx, dy, dyaw) of the torso in the ``side`` sole's frame."""
-    p, r = _foot_level(frame, side)
-    return relative_pose((p[0], p[1], planar_yaw(r)), (0.0, 0.0, planar_yaw(frame.imu_rot)))
 
 
 class LeggedOdometry:
