@@ -24,7 +24,7 @@ from zmpwalk.commands._options import (
     base_config,
     parse_pushes,
 )
-from zmpwalk.commands.walk import TERRAIN
+from zmpwalk.commands.walk import TERRAIN, open_live_view
 from zmpwalk.engine.stand import MAX_DURATION_S
 
 
@@ -56,6 +56,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_config_option(p)
     p.add_argument("--video", action="store_true", help="also write DIR/stand.mp4")
     p.add_argument("--viewer", action="store_true", help="show mujoco.viewer if a display exists")
+    p.add_argument(
+        "--view", nargs="?", const=8080, type=int, default=None, metavar="PORT",
+        help="serve the live browser view while it stands on http://127.0.0.1:PORT (default "
+        "8080; 0: any free port; docs/viewer.md)",
+    )
     add_robot_option(p)
     p.set_defaults(func=run)
 
@@ -97,10 +102,16 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and not args.out.strip():
         raise ValueError("--out must name a folder, got ''")
     out = args.out if args.out is not None else str(new_run_dir("stand"))
-    metrics = run_stand(
-        cfg, out, args.duration, pushes, backend=backend, video=args.video, viewer=args.viewer,
-        progress=not args.no_progress, stream=sys.stderr, overwrite=args.overwrite,
-    )  # fmt: skip
+    view = open_live_view(args.view, cfg, pushes, "stand")
+    try:
+        metrics = run_stand(
+            cfg, out, args.duration, pushes, backend=backend, video=args.video,
+            viewer=args.viewer, progress=not args.no_progress, stream=sys.stderr,
+            overwrite=args.overwrite, view=view,
+        )  # fmt: skip
+    finally:
+        if view is not None:
+            view.close()
     result = f"FELL at {metrics['fall_time_s']:.2f} s" if metrics["fell"] else "stood"
     realtime = metrics["realtime_factor"]
     print(

@@ -102,6 +102,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="live MuJoCo viewer (when a display exists); arrow keys and ',' '.' change the "
         "command, Space zeroes it, Backspace or S stops",
     )
+    p.add_argument(
+        "--view", nargs="?", const=8080, type=int, default=None, metavar="PORT",
+        help="serve the live browser view while it runs on http://127.0.0.1:PORT (default 8080; "
+        "0: any free port; docs/viewer.md): frames to the browser are dropped, never ticks",
+    )
     p.set_defaults(func=run)
 
 
@@ -239,6 +244,20 @@ def steering(args: argparse.Namespace):
     return source, target
 
 
+def open_live_view(port: int | None, cfg, pushes, what: str):
+    """The live browser view of ``--view PORT`` (None without it): one line on stderr with
+    its address; a port in use is an ``OSError`` (exit 4)."""
+    if port is None:
+        return None
+    if not 0 <= port <= 65535:
+        raise ValueError(f"--view {port}: the port must be 0-65535 (0: any free port)")
+    from zmpwalk.view.live import LivePublisher
+
+    view = LivePublisher(port=port, cfg=cfg, pushes=pushes, title=f"live {what}")
+    print(f"zmpwalk {what}: live view at {view.url}", file=sys.stderr)
+    return view
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = build_config(args)
     pushes = parse_pushes(args.push)
@@ -256,11 +275,16 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else new_run_dir("walk")
     if not str(args.out if args.out is not None else out).strip():
         raise ValueError("--out must name a folder, got ''")
-    metrics = run_walk(
-        cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
-        stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots,
-        commands=source, target=target, viewer=args.viewer, backend=backend,
-    )  # fmt: skip
+    view = open_live_view(args.view, cfg, pushes, "walk")
+    try:
+        metrics = run_walk(
+            cfg, out, pushes=pushes, video=args.video, progress=not args.no_progress,
+            stream=sys.stderr, overwrite=args.overwrite, plots=not args.no_plots,
+            commands=source, target=target, viewer=args.viewer, backend=backend, view=view,
+        )  # fmt: skip
+    finally:
+        if view is not None:
+            view.close()
     print(format_summary(metrics))
     if metrics["fell"] and args.fail_on_fall:
         print("zmpwalk walk: the robot fell (--fail-on-fall)", file=sys.stderr)

@@ -120,6 +120,7 @@ class _Walk:
     commands: CommandSource | None = None
     target: tuple[float, float, float] | None = None
     viewer: bool = False
+    view: object = None
     start_frame: tuple[float, float, float] = (0.0, 0.0, 0.0)
     backend: object = None
 
@@ -165,6 +166,7 @@ def run_walk(
     target: tuple[float, float, float] | None = None,
     viewer: bool = False,
     backend=None,
+    view=None,
 ) -> dict:
     """Walk the simulated NAO under ``cfg`` and write the run's files to ``out_dir``.
 
@@ -185,6 +187,9 @@ def run_walk(
         target: walk to this torso pose (x, y, theta) of the start frame and stop there.
         viewer: open the live MuJoCo viewer when a display exists (its arrow keys drive the
             walk: :data:`zmpwalk.engine.commands.KEY_HELP`); headless, one message and on.
+        view: the live browser view (:class:`~zmpwalk.view.live.LivePublisher`): every
+            tick's record is handed to it after its truth is filled (never blocking: the view
+            drops frames, never ticks).
         backend: the robot (:mod:`zmpwalk.backends`; default the simulator). Every
             design is retimed to its control period (:func:`zmpwalk.engine.period.retime`);
             truth columns are filled only where it has them (``Robot.has_truth``).
@@ -214,7 +219,7 @@ def run_walk(
     for message in warnings:
         warn(stream, message)
     run = _Walk(cfg, out, pushes, stream, plots=plots, commands=commands, target=target,
-                viewer=viewer, backend=backend)  # fmt: skip
+                viewer=viewer, backend=backend, view=view)  # fmt: skip
     t_start = time.perf_counter()
     claimed = False
     try:
@@ -274,6 +279,8 @@ def _drive(run: _Walk, progress: bool) -> None:
                 with signals_deferred():  # the log and the metrics count the same ticks
                     log.append(record)
                     run.rows = log.rows
+                if run.view is not None:
+                    run.view.publish(record)  # never blocks; the view drops frames
                 if record.tick_us > period_us and not run.overrun_warned:
                     run.overrun_warned = True
                     warn(run.stream, f"tick at t = {record.t:.2f} s took {record.tick_us / 1e3:.1f}"

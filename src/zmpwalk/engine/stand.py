@@ -78,8 +78,10 @@ def cop_stats(values: np.ndarray) -> dict:
     return {"mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist()}
 
 
-def _row(robot) -> list[float]:
+def _row(robot, view=None) -> list[float]:
     frame = robot.read()
+    if view is not None:  # the live browser view: never blocks
+        view.publish_frame(frame, robot.truth() if robot.has_truth else None)
     level = [frame.t, *frame.fsr_left, *frame.fsr_right, frame.load_left, frame.load_right,
              *frame.cop_left, *frame.cop_right, *frame.zmp]  # fmt: skip
     if not robot.has_truth:  # no ground truth: the world and truth columns stay empty
@@ -101,6 +103,7 @@ def run_stand(
     backend=None,
     video: bool = False,
     viewer: bool = False,
+    view=None,
     progress: bool = True,
     stream: TextIO | None = None,
     overwrite: bool = False,
@@ -116,7 +119,8 @@ def run_stand(
             ``can_push``).
         backend: the robot (:func:`zmpwalk.backends.parse_robot`; default the simulator).
         video: also write ``stand.mp4`` (a backend that ``can_film``); viewer: show the
-            backend's live viewer if a display exists.
+            backend's live viewer if a display exists; view: the live browser view
+            (:class:`~zmpwalk.view.live.LivePublisher`) each tick is published to.
         progress: draw a progress bar on ``stream`` (default ``sys.stderr``).
 
     ``metrics.json`` is written however the run ends, with ``"outcome"`` as a walk's
@@ -157,7 +161,7 @@ def run_stand(
         state["robot"] = robot = backend.open(cfg, posture, pushes, viewer=viewer)
         bar = ProgressBar(len(rows), "stand", stream, enabled=progress)
         try:
-            _hold(robot, posture, rows, out / "sensors.csv", film, bar, stream, state)
+            _hold(robot, posture, rows, out / "sensors.csv", film, bar, stream, state, view)
         finally:
             bar.close("fell" if robot.fallen else "")
     except BaseException as exc:  # noqa: B036 - recorded in metrics.json, then re-raised
@@ -197,14 +201,14 @@ def run_stand(
     return to_json(metrics)
 
 
-def _hold(robot, posture, rows, csv_path: Path, film, bar, stream, state) -> None:
+def _hold(robot, posture, rows, csv_path: Path, film, bar, stream, state, view=None) -> None:
     """Command the posture every tick, log a row per tick into ``rows`` (and the CSV);
     ``state`` counts the ticks done and the physics' wall time."""
     stop_tick = None
     with csv_path.open("w", buffering=1) as csv:
         csv.write(",".join(CSV_COLUMNS) + "\n")
         for tick in range(len(rows)):
-            row = _row(robot)
+            row = _row(robot, view)
             with signals_deferred():  # the log and the metrics count the same ticks
                 csv.write(",".join(f"{v:.6g}" for v in row) + "\n")
                 rows[tick] = row
