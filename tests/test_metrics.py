@@ -275,3 +275,19 @@ def test_summarize_walk_of_an_empty_log():
     assert r["ticks"] == 0 and r["steps_completed"] == 0
     assert r["distance_m"] is None and r["mean_speed_mps"] is None
     assert r["zmp_rmse_m"] == {"x": None, "y": None} and r["realtime_factor"] is None
+
+
+def test_tick_statistics_and_deadline_misses_against_the_control_period():
+    log, ss_begin, ss_end, ts = synthetic_walk()
+    n = len(log["t"])
+    tick = np.full(n, 400.0)
+    tick[[10, 200, 300]] = (9_999.0, 10_001.0, 25_000.0)  # one under the 10 ms period, two over
+    log["tick_us"] = tick
+    r = m.summarize_walk(
+        log, ss_begin=ss_begin, ss_end=ss_end, ts=ts, fall_time=None, wall_time_s=1.0
+    )
+    assert set(r["engine_tick_us"]) == {"median", "p99", "p999", "max"}
+    assert r["engine_tick_us"]["median"] == 400.0 and r["engine_tick_us"]["max"] == 25_000.0
+    assert r["engine_tick_us"]["p999"] == pytest.approx(np.percentile(tick, 99.9))
+    assert r["deadline_misses"] == 2
+    assert m.tick_statistics([]) == {"median": None, "p99": None, "p999": None, "max": None}
