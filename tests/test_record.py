@@ -66,3 +66,27 @@ def test_push_record_format():
     assert push_record(parse_push("1,2,3,inf")) == {
         "start_s": 1.0, "duration_s": "inf", "force_n": [2.0, 3.0, 0.0]
     }  # fmt: skip
+
+
+def test_a_background_log_writes_what_a_plain_one_writes(tmp_path):
+    from zmpwalk.engine.runlog import BackgroundRunLog, RunLog, read_log
+
+    rows = [{"a": float(i), "b": 0.5 * i} for i in range(500)]
+    for kind, name in ((RunLog, "plain.csv"), (BackgroundRunLog, "thread.csv")):
+        with kind(tmp_path / name, ("a", "b")) as log:
+            for r in rows:
+                log.append(r)
+            assert log.rows == len(rows)
+    assert (tmp_path / "plain.csv").read_text() == (tmp_path / "thread.csv").read_text()
+    assert len(read_log(tmp_path / "thread.csv")["a"]) == 500
+
+
+def test_a_background_log_raises_a_write_error_in_the_loop(tmp_path):
+    import pytest
+
+    from zmpwalk.engine.runlog import BackgroundRunLog
+
+    log = BackgroundRunLog(tmp_path / "x.csv", ("a",))
+    log.append({"nope": 1.0})  # an unknown column: the writer thread fails on it
+    with pytest.raises(ValueError, match="unknown column"):
+        log.close()

@@ -18,6 +18,8 @@ A backend says:
   simulator starts there; a real robot is blended there from its measured posture with the
   stiffness ramped up, :meth:`~zmpwalk.lola.robot.LolaRobot.stand_up`);
 - ``can_push``, ``can_film``: whether pushes and a video exist on it;
+- ``paced``: the robot's clock paces the loop (a real robot): the run's log is written by a
+  thread of its own, never by the control loop;
   ``has_display()``: whether its live viewer can be shown.
 
 Imports are lazy: the LoLA backend runs without ``mujoco``, and importing this package loads
@@ -54,6 +56,7 @@ class SimBackend:
     name = "sim"
     can_push = True
     can_film = True
+    paced = False  # the loop runs as fast as it can: its log is written between ticks
 
     def period(self, cfg: Config) -> float:
         return cfg.robot.control_dt
@@ -97,6 +100,7 @@ class LolaBackend:
     name = "lola"
     can_push = False
     can_film = False
+    paced = True  # the robot's 12 ms frames pace the loop: no file I/O in it (a log thread)
 
     def __init__(self, path: str = ""):
         self.path = path or DEFAULT_SOCKET

@@ -56,7 +56,7 @@ from zmpwalk.engine.harness import (
 from zmpwalk.engine.logcolumns import read_columns
 from zmpwalk.engine.pauses import CollectorOutsideTicks
 from zmpwalk.engine.record import LOG_COLUMNS
-from zmpwalk.engine.runlog import RunLog
+from zmpwalk.engine.runlog import BackgroundRunLog, RunLog
 from zmpwalk.gait.envelope import envelope_clip, gait_for_commands
 from zmpwalk.geometry import mean_angle, yaw_of
 from zmpwalk.nao.disturbances import Push
@@ -266,7 +266,10 @@ def _drive(run: _Walk, progress: bool) -> None:
         enabled=progress,
     )  # fmt: skip
     try:
-        with RunLog(run.out / FILES["log"], RUN_LOG_COLUMNS) as log, CollectorOutsideTicks() as gc:
+        paced = getattr(run.backend, "paced", False)  # a real robot: no file I/O in the loop
+        log_type = BackgroundRunLog if paced else RunLog
+        log_file = run.out / FILES["log"]
+        with log_type(log_file, RUN_LOG_COLUMNS) as log, CollectorOutsideTicks() as gc:
             while not engine.finished:
                 if run.commands is not None or engine.k >= max_ticks:
                     _steer(engine, run.commands, engine.k >= max_ticks, run.stream)

@@ -12,12 +12,15 @@ import csv
 import dataclasses
 import math
 import os
+import queue
+import sys
+import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RunLog", "read_log"]
+__all__ = ["RunLog", "BackgroundRunLog", "read_log"]
 
 
 class RunLog:
@@ -47,6 +50,10 @@ class RunLog:
         """Write a row: a mapping ``column -> value`` (missing columns NaN) or a record
         (a dataclass such as :class:`~zmpwalk.engine.record.TickRecord`) with a field per
         column."""
+        self._write(row)
+        self.rows += 1
+
+    def _write(self, row) -> None:
         if dataclasses.is_dataclass(row):
             out = [getattr(row, c) for c in self.columns]
         else:
@@ -58,7 +65,6 @@ class RunLog:
         except OSError:
             self._cut_back()
             raise
-        self.rows += 1
         self._pending += 1
         if self._pending >= self.flush_every:
             self.flush()
@@ -108,6 +114,56 @@ class RunLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class BackgroundRunLog(RunLog):
+    """A :class:`RunLog` whose rows are formatted and written by a thread of its own, for a
+    loop paced by a real robot (``docs/design/tick.md``, "No pauses in the hot path"):
+    :meth:`append` only queues the record (a bounded queue of ``max_rows``; a writer that
+    falls that far behind makes append wait rather than lose rows). The thread runs while the
+    control loop waits for the robot's next frame; the interpreter's switch interval is
+    lowered to ``switch_interval_s`` meanwhile so that the control loop gets the interpreter
+    back within that when its frame arrives. A write error (a full disk) is raised by the next
+    :meth:`append` or by :meth:`close`. ``rows`` counts the rows appended.
+    """
+
+    def __init__(self, path, columns, flush_every: int = 50, max_rows: int = 2000,
+                 switch_interval_s: float = 0.0005):  # fmt: skip
+        super().__init__(path, columns, flush_every)
+        self._queue: queue.Queue = queue.Queue(maxsize=max_rows)
+        self._error: BaseException | None = None
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(switch_interval_s)
+        self._thread = threading.Thread(target=self._write_rows, name="zmpwalk-log", daemon=True)
+        self._thread.start()
+
+    def append(self, row) -> None:
+        if self._error is not None:
+            raise self._error
+        self._queue.put(row)
+        self.rows += 1
+
+    def _write_rows(self) -> None:
+        while True:
+            row = self._queue.get()
+            if row is None:
+                return
+            if self._error is not None:
+                continue  # drain: the error is raised in the control loop
+            try:
+                self._write(row)
+            except BaseException as exc:  # noqa: BLE001 - handed to the control loop
+                self._error = exc
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        sys.setswitchinterval(self._switch)
+        if self._error is None:
+            super().close()
+        if self._error is not None:
+            raise self._error
 
 
 def read_log(path: str | Path) -> dict[str, np.ndarray]:
