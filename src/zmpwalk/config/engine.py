@@ -79,8 +79,8 @@ class EngineConfig:
         (0.0, 0.2), ge=0.0, le=0.5,
         doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
-        "one tick at that end; (0, 0) is the engine before; docs/design/walking.md, \"Executable "
-        "commands\": the touch-down blend took y RMSE from 17.6 to 11.9 mm at 0.14 m/s)",
+        "one tick at that end; docs/design/walking.md, \"Executable commands\": with the "
+        "touch-down blend y tracks 11.9 mm RMS at 0.14 m/s, 17.6 mm without)",
     )  # fmt: skip
     rate_limit: str = param(
         "off", choices=("off", "joint", "leg", "sagittal", "weighted"),

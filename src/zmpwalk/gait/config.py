@@ -132,8 +132,9 @@ class GaitConfig:
     )
     fast_anchored: bool = param(
         False,
-        doc="the fast gait re-anchors too (off: at 0.30 m/s its 0.04 s double support ends "
-        "before the landing foot is down and anchored walks fell 3/3; docs/design/walking.md)",
+        doc="the fast gait re-anchors too (off: its 0.04 s double support can end before the "
+        "landing foot is down, and a support foot measured in the air misplaces the plan; "
+        "at 0.30 m/s anchored walks fall on some sensor seeds, docs/design/walking.md)",
     )
     anchor_gate_m: float = param(
         0.06, gt=0.0, le=0.5,
