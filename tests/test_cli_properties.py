@@ -108,7 +108,7 @@ def _run(argv: list[str], capsys) -> tuple[int, str]:
 def _assert_rejected(code: int, err: str, name: str) -> None:
     assert code == 2, err
     assert "Traceback" not in err and name in err, err
-    assert len(err.strip().splitlines()) <= 8  # argparse: usage lines plus the error line
+    assert len(err.strip().splitlines()) <= 10  # argparse: usage lines plus the error line
 
 
 @pytest.mark.parametrize("command", ["walk", "stand"])

@@ -399,6 +399,10 @@ class WalkEngine:
         if key != self._last_shift:  # unchanged: the plan already has it
             if self._last_shift is None or self._last_shift[0] != fs.step_index:
                 self._uncorrected = (fs.step_index, self.plan.steps[fs.step_index].target)
+                if not shift.any():  # a swing's first tick without a correction: nothing to do
+                    self._last_shift = key
+                    self._landing_applied = np.zeros(2)
+                    return
             self._last_shift = key
             target = self.planner.correct_step(k, shift, kp=1.0)
             if decision is not None and target is not None:  # what the limits let through

@@ -194,7 +194,8 @@ class WalkPlan:
         self._smooth = cfg.zmp_transition == "smooth"
         self._buffer: tuple[int, int, dict[str, np.ndarray]] | None = None
         self._whole: dict[str, np.ndarray] | None = None
-        self._trajectories: dict[int, SwingTrajectory] = {}
+        #: the swing trajectories built so far, by step (:meth:`trajectory`)
+        self.trajectories: dict[int, SwingTrajectory] = {}
         self._stand1 = None
 
     # ---------------------------------------------------------------- the timeline, closed form
@@ -304,66 +305,56 @@ class WalkPlan:
         return self._stand1
 
     def _sample(self, k0: int, k1: int) -> dict[str, np.ndarray]:
-        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan), segment by segment: each
-        segment's values blended from its two ends by the timeline's weights."""
-        blocks, codes, steps_of = [], [], []
-        k = k0
-        while k < k1:
-            seg, step_of, support, _ = self.locate(k)
-            stop = min(self._segment_end(seg), k1)
-            begin, finish = (np.asarray(v) for v in self._ends(seg))
-            w = self._weights(seg, np.arange(k, stop))
-            blocks.append(begin + w[:, None] * (finish - begin))
-            code = int(Phase.DOUBLE)
-            if support >= 0:
-                side = self._step(support).support.side
-                code = int(Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT)
-            codes.append(np.full(stop - k, code, dtype=np.int8))
-            steps_of.append(np.full(stop - k, step_of, dtype=np.int32))
-            k = stop
-        values = np.concatenate(blocks)
+        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan): each tick's segment, step
+        and blend weight from the timeline in closed form (:meth:`locate`, vectorised), its
+        values blended between its segment's two ends."""
+        tm, n = self.timing, self.n_steps
+        t = np.arange(k0, k1)
+        base, period = tm.initial_stand + tm.initial_shift, tm.single + tm.double
+        j = np.clip((t - base) // period, 0, n - 1)
+        local = t - base - j * period
+        walking = t >= base
+        single = walking & (local < tm.single)
+        final = walking & ~single & (j == n - 1)
+        final_stand = final & (local >= tm.single + tm.final_shift)
+        double = walking & ~single & ~final_stand  # a step's double support or the final shift
+        seg = np.where(t < tm.initial_stand, 0, 1)
+        seg = np.where(single, 2 + 2 * j, seg)
+        seg = np.where(double, 3 + 2 * j, seg)
+        seg = np.where(final_stand, 2 + 2 * n, seg)
+        length = np.where(final, tm.final_shift, tm.double)
+        weight = np.ones(len(t))
+        shift = ~walking & (t >= tm.initial_stand)
+        weight[shift] = (t[shift] - tm.initial_stand + 1) / max(tm.initial_shift, 1)
+        weight[double] = (local[double] - tm.single + 1) / np.maximum(length[double], 1)
+        if self._smooth:
+            blend = shift | double
+            w = weight[blend]
+            weight[blend] = w * w * (3.0 - 2.0 * w)
+        step_of = np.where(walking, np.where(single, j, np.where(final, -1, j + 1)), 0)
+        segments, where = np.unique(seg, return_inverse=True)
+        ends = [self._ends(int(g)) for g in segments]
+        begin = np.array([e[0] for e in ends])[where]
+        finish = np.array([e[1] for e in ends])[where]
+        values = begin + weight[:, None] * (finish - begin)
+        if not np.all(np.isfinite(values)):
+            raise ValueError("walk plan: non-finite reference (check the command and start)")
+        codes = np.full(len(t), int(Phase.DOUBLE), dtype=np.int8)
+        for s in np.unique(j[single]).tolist():
+            side = self._step(s).support.side
+            codes[single & (j == s)] = Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT
         th = values[:, 4]
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": np.concatenate(codes), "step_of": np.concatenate(steps_of),
+            "phase": codes, "step_of": step_of.astype(np.int32),
         }  # fmt: skip
-        if not np.all(np.isfinite(values)):
-            raise ValueError("walk plan: non-finite reference (check the command and start)")
         out = {}
         for name, arr in arrays.items():
             arr = np.ascontiguousarray(arr)
             arr.flags.writeable = False
             out[name] = arr
         return out
-
-    def _segment_end(self, segment: int) -> int:
-        """The first tick after ``segment``."""
-        tm, n = self.timing, self.n_steps
-        if segment == 0:
-            return tm.initial_stand
-        if segment == 1:
-            return tm.initial_stand + tm.initial_shift
-        if segment == 2 + 2 * n:
-            return self.n_samples
-        j, double = divmod(segment - 2, 2)
-        begin = tm.ss_begin(j)
-        if not double:
-            return begin + tm.single
-        return begin + tm.single + (tm.double if j + 1 < n else tm.final_shift)
-
-    def _weights(self, segment: int, ticks: np.ndarray) -> np.ndarray:
-        tm, n = self.timing, self.n_steps
-        if segment == 1:
-            start, length = tm.initial_stand, tm.initial_shift
-        elif segment >= 3 and segment % 2 == 1 and segment < 2 + 2 * n:
-            j = (segment - 3) // 2
-            start = tm.ss_begin(j) + tm.single
-            length = tm.double if j + 1 < n else tm.final_shift
-        else:
-            return np.ones(ticks.shape)
-        w = (ticks - start + 1) / max(length, 1)
-        return w * w * (3.0 - 2.0 * w) if self._smooth else w
 
     _NAMES = ("zmp_x", "zmp_y", "theta", "cos_theta", "sin_theta", "center_x", "center_y",
               "phase")  # fmt: skip
@@ -496,19 +487,19 @@ class WalkPlan:
             ))  # fmt: skip
         out = WalkPlan(self.cfg, self.timing, self.start_stance, steps, self.command_clips,
                        self.n_steps)  # fmt: skip
-        out._trajectories = {i: t for i, t in self._trajectories.items() if j - 2 <= i < j}
+        out.trajectories.update({i: t for i, t in self.trajectories.items() if j - 2 <= i < j})
         return out
 
     def trajectory(self, step_index: int) -> SwingTrajectory:
         """Swing trajectory of a step with the configured method and height (built once)."""
-        traj = self._trajectories.get(step_index)
+        traj = self.trajectories.get(step_index)
         if traj is None:
             st = self._step(step_index)
             traj = SwingTrajectory(
                 st.start.matrix(), st.target.matrix(), self.cfg.swing_trajectory,
                 self.cfg.swing_height,
             )  # fmt: skip
-            self._trajectories[step_index] = traj
+            self.trajectories[step_index] = traj
         return traj
 
     def foot_state(self, k: int) -> FootState:
@@ -740,7 +731,17 @@ class FootstepPlanner:
         return True
 
     def _sampled(self, steps: Sequence[Step]) -> WalkPlan:
-        return WalkPlan(self.cfg, self.timing, self.start, steps, self._clips, self.n_steps)
+        """The plan of ``steps``; the swing trajectories of the current plan's steps that did
+        not change are kept (a re-anchoring rebuilds the steps, rarely the swing in progress)."""
+        plan = WalkPlan(self.cfg, self.timing, self.start, steps, self._clips, self.n_steps)
+        old = getattr(self, "_plan", None)
+        if old is not None:
+            for i, traj in old.trajectories.items():
+                if i < len(steps) and i < len(old.steps):
+                    a, b = old.steps[i], steps[i]
+                    if a is b or (a.start == b.start and a.target == b.target):
+                        plan.trajectories[i] = traj
+        return plan
 
     def planned_steps(self, k: int) -> int:
         """How many steps the plan holds at tick ``k``: every step without a horizon, else
