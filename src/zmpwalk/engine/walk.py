@@ -144,7 +144,7 @@ class WalkEngine:
         self._swing_began = (None, 0)  # (step, real tick its swing began)
         self._switched_at = -1  # the plan tick of the last change of support handled
         frame = robot.read()
-        fs = self.plan.foot_state(0)
+        feet_now = self.plan.foot_state(0)
         first = self.plan.steps[0].support
         self.odometry = LeggedOdometry(
             first.side, (first.x, first.y, first.theta), heading=eng.odometry_heading
@@ -159,12 +159,12 @@ class WalkEngine:
         self.messages: list[str] = []  # clip warnings of commands given while walking
         self.rejected_anchors = 0  # touchdowns measured too far from the plan to be trusted
         self.open_ended = False  # a rolling horizon of steps (commands arriving while walking)
-        off = level_to_world_offset(frame, self._planned(fs), ("left", "right"))
-        com0 = encoder_com_level(frame, self.body.com(frame.q))[:2] + off
+        level_to_world = level_to_world_offset(frame, self._planned(feet_now), ("left", "right"))
+        com0 = encoder_com_level(frame, self.body.com(frame.q))[:2] + level_to_world
         self.x_cmd = np.zeros((2, 3))
         self.x_cmd[:, 0] = com0
         self.estimator.reset(self.x_cmd)
-        self._kappa = cfg.engine.feedback_gain
+        self._feedback_gain = cfg.engine.feedback_gain
         self._command_from_controlled = cfg.engine.command_from == "controlled"
         self.balance = None
         self._last_shift = None
@@ -174,14 +174,14 @@ class WalkEngine:
         self._ankles_saturated = False  # the support ankle could not hold the last ZMP
         self._frame = None  # this tick's sensor frame
         self.stage_trace: list | None = None  # a list: each tick appends its stages' outputs
-        self._kappa_plan = self._kappa
+        self._plan_feedback_gain = self._feedback_gain
         if cfg.balance.enabled:
             self.balance = BalanceLayer(
                 cfg.balance, (cfg.plant.lag_s("x"), cfg.plant.lag_s("y")), cfg.model.com_height,
                 cfg.model.gravity, cfg.model.ts, self.body.total_mass,
                 (0.5 * cfg.gait.sole_length, 0.5 * cfg.gait.sole_width),
             )  # fmt: skip
-            self._kappa_plan = self._kappa * cfg.balance.plan_feedback
+            self._plan_feedback_gain = self._feedback_gain * cfg.balance.plan_feedback
         self.repetitive = None
         if cfg.repetitive.enabled:
             self.repetitive = RepetitiveCorrection(
@@ -209,24 +209,24 @@ class WalkEngine:
         return self.k >= self.plan.n_samples
 
     @staticmethod
-    def _planned(fs) -> dict[str, np.ndarray]:
+    def _planned(feet_now) -> dict[str, np.ndarray]:
         return {
-            "left": np.array([fs.left.x, fs.left.y]),
-            "right": np.array([fs.right.x, fs.right.y]),
+            "left": np.array([feet_now.left.x, feet_now.left.y]),
+            "right": np.array([feet_now.right.x, feet_now.right.y]),
         }
 
     def _measured_torso(self, frame, support) -> np.ndarray:
         """Torso pose in the world: orientation from the IMU, position from the support foot's
         pose (the odometry's when the plan is anchored on it, else the plan's) and the support
         leg's encoder kinematics (legged odometry)."""
-        foot_in_torso = kinematics.leg_fk(support.side, frame.q[nao.LEG_INDEX[support.side]])
-        rot = frame.imu_rot
-        foot_world = support.matrix()
+        torso_T_sole = kinematics.leg_fk(support.side, frame.q[nao.LEG_INDEX[support.side]])
+        world_R_torso = frame.imu_rot
+        world_T_sole = support.matrix()
         if self._anchor and self.odometry.side == support.side:  # where odometry has the foot
             x, y, th = self.odometry.pose
-            foot_world = Footstep.trusted(float(x), float(y), float(th), support.side).matrix()
-        pos = foot_world[:3, 3] - rot @ foot_in_torso[:3, 3]
-        return pose_matrix(rot, pos)
+            world_T_sole = Footstep.trusted(float(x), float(y), float(th), support.side).matrix()
+        world_p_torso = world_T_sole[:3, 3] - world_R_torso @ torso_T_sole[:3, 3]
+        return pose_matrix(world_R_torso, world_p_torso)
 
     def _correct(self, frame):
         """The actuation-error correction for this tick, fed with the encoder leg poses."""
@@ -252,16 +252,16 @@ class WalkEngine:
         stiffness estimate, and the estimated CoM state of this tick."""
         frame, k, plan = sensed.frame, self.k, self.plan
         switched, measured = self._switch_support(frame, k, plan)
-        fs = plan.foot_state(k)
+        feet_now = plan.foot_state(k)
         com_level = encoder_com_level(frame, self.body.com(frame.q))[:2]
         if self._anchor:  # through the odometry's support foot
             com_enc = self.odometry.to_world(frame, com_level)
             zmp_meas = self.odometry.to_world(frame, frame.zmp[:2])
         else:  # the feet in contact where the open-loop plan has them
-            contact = ("left", "right") if fs.both_on_ground else (fs.support.side,)
-            off = level_to_world_offset(frame, self._planned(fs), contact)
-            com_enc = com_level + off
-            zmp_meas = frame.zmp[:2] + off
+            contact = ("left", "right") if feet_now.both_on_ground else (feet_now.support.side,)
+            level_to_world = level_to_world_offset(frame, self._planned(feet_now), contact)
+            com_enc = com_level + level_to_world
+            zmp_meas = frame.zmp[:2] + level_to_world
         if self.stiffness is not None:  # eqs. K1-K3 on the targets sent last tick
             self.stiffness.update(
                 frame.q, frame.imu_rot, self._q_sent, (frame.load_left, frame.load_right),
@@ -324,7 +324,7 @@ class WalkEngine:
         the repetitive correction's learning, and the commanded CoM state for the next tick
         (eq. 2)."""
         x_est = estimate.x_est
-        x_ctrl = self.x_cmd + self._kappa_plan * (x_est - self.x_cmd)
+        x_ctrl = self.x_cmd + self._plan_feedback_gain * (x_est - self.x_cmd)
         zmp_error = estimate.zmp_est - ref.zref
         if self.balance is not None and self._hold_feedback:  # a push is being recovered
             zmp_error = np.zeros(2)
@@ -344,22 +344,22 @@ class WalkEngine:
             self._learn_repetitive(ref.k, ref.zref)
         x_from = x_ctrl if self._command_from_controlled else self.x_cmd
         x_cmd = x_from @ self.model.A.T + np.outer(u, self.model.b)
-        deviation = self._kappa * (self.estimator.state - x_cmd)
+        deviation = self._feedback_gain * (self.estimator.state - x_cmd)
         return Command(u, x_cmd, self.x_cmd, deviation, controller_us)
 
     def _balance(self, estimate: Estimate, ref: Reference, cmd: Command) -> BalanceDecision | None:
         """Stage ``balance`` (:meth:`zmpwalk.balance.layer.BalanceLayer.update`)."""
         if self.balance is None:
             return None
-        fs, swing = ref.feet, None
-        if not fs.both_on_ground:
-            st = ref.plan.steps[fs.step_index]
-            phase = self.clock.phase(fs.step_index, self.ticks, fs.swing_phase)
+        feet_now, swing = ref.feet, None
+        if not feet_now.both_on_ground:
+            st = ref.plan.steps[feet_now.step_index]
+            phase = self.clock.phase(feet_now.step_index, self.ticks, feet_now.swing_phase)
             swing = Swing(st.index, phase, self.clock.remaining(ref.k, st.ss_end) * self.model.ts)
         return self.balance.update(BalanceInput(
-            com_enc=estimate.com_enc, x_sensed=cmd.x_sensed, encoder_gain=self._kappa,
+            com_enc=estimate.com_enc, x_sensed=cmd.x_sensed, encoder_gain=self._feedback_gain,
             support_switched=estimate.support_switched, x_cmd=cmd.x_cmd,
-            deviation=cmd.deviation, both_on_ground=fs.both_on_ground, swing=swing,
+            deviation=cmd.deviation, both_on_ground=feet_now.both_on_ground, swing=swing,
             landing_applied=self._landing_applied,
         ))  # fmt: skip
 
@@ -367,17 +367,17 @@ class WalkEngine:
         """Stage ``feet`` (the gait): the swing re-timed and its landing corrected (eq. 36 on
         the estimated ZMP error, plus the balance layer's step), then the feet of the next
         tick on the plan clock."""
-        fs = ref.feet
-        if not fs.both_on_ground:
+        feet_now = ref.feet
+        if not feet_now.both_on_ground:
             self._correct_step(ref, estimate, decision)
-        fs_next = self._next_foot_state()
-        support = "mean" if fs_next.both_on_ground else fs_next.support.side
-        return Feet(fs_next, fs_next.sole_matrices(), support)
+        feet_next = self._next_foot_state()
+        support = "mean" if feet_next.both_on_ground else feet_next.support.side
+        return Feet(feet_next, feet_next.sole_matrices(), support)
 
     def _correct_step(self, ref: Reference, estimate: Estimate, decision) -> None:
         """Move the swinging foot: eq. 36 on the predicted ZMP error (``gait.step_correction_*``)
         plus the balance layer's capture-point step; none once the landing is frozen."""
-        fs, k = ref.feet, ref.k
+        feet_now, k = ref.feet, ref.k
         shift = np.zeros(2)
         if self.cfg.gait.step_correction_gain > 0:
             z_next = self.estimator.zmp
@@ -388,17 +388,18 @@ class WalkEngine:
         elif decision is None:
             return
         if decision is not None:
-            k = self._retime(k, fs, decision)
+            k = self._retime(k, feet_now, decision)
             offset = decision.step_offset
             if offset is not None and offset.any():  # stepping on a push: the walk keeps
                 self.planner.cancel_stop_ramp(k)  # its full steps to the end
             if offset is None:
                 return
             shift += offset
-        key = (fs.step_index, float(shift[0]), float(shift[1]))
+        key = (feet_now.step_index, float(shift[0]), float(shift[1]))
         if key != self._last_shift:  # unchanged: the plan already has it
-            if self._last_shift is None or self._last_shift[0] != fs.step_index:
-                self._uncorrected = (fs.step_index, self.plan.steps[fs.step_index].target)
+            j = feet_now.step_index
+            if self._last_shift is None or self._last_shift[0] != j:
+                self._uncorrected = (j, self.plan.steps[j].target)
                 if not shift.any():  # a swing's first tick without a correction: nothing to do
                     self._last_shift = key
                     self._landing_applied = np.zeros(2)
@@ -409,14 +410,14 @@ class WalkEngine:
                 first = self._uncorrected[1]
                 self._landing_applied = np.array([target.x - first.x, target.y - first.y])
 
-    def _retime(self, k: int, fs, decision) -> int:
+    def _retime(self, k: int, feet_now, decision) -> int:
         """Step timing (``balance.step_timing``, :func:`~zmpwalk.balance.timing.retime_swing`):
         land the swing sooner or later when that catches the capture point better; returns the
         plan tick to go on from (``self.k`` moves with it)."""
-        st = self.plan.steps[fs.step_index]
+        st = self.plan.steps[feet_now.step_index]
         if self._swing_began[0] != st.index:
             self._swing_began = (st.index, self.ticks)
-        phase = self.clock.phase(st.index, self.ticks, fs.swing_phase)
+        phase = self.clock.phase(st.index, self.ticks, feet_now.swing_phase)
         if phase > self.cfg.balance.step_freeze or decision.retime is None:
             return k  # no axis asks for a step: nothing to re-time (the usual tick)
         self.planner.cancel_stop_ramp(k)  # pushed: the walk keeps its full steps to the end
@@ -424,7 +425,7 @@ class WalkEngine:
         self.k = retime_swing(
             self.clock, self.balance.omega, decision.inward, self.cfg, decision.retime, st, k,
             self.ticks, phase, base,
-            self.ticks - self._swing_began[1], fs.trajectory.matrix(phase)[:2, 3],
+            self.ticks - self._swing_began[1], feet_now.trajectory.matrix(phase)[:2, 3],
         )  # fmt: skip
         return self.k
 
@@ -432,19 +433,19 @@ class WalkEngine:
         """The plan's contact state at the next tick, on the plan clock (held while a swing is
         lengthened) with a re-timed swing's phase (:class:`~zmpwalk.balance.timing.StepClock`)."""
         step_k = 0 if self.clock.hold > 0 else 1
-        fs_next = self.plan.foot_state(min(self.k + step_k, self.plan.n_samples - 1))
-        warped = self.clock.phase(fs_next.step_index, self.ticks + 1, fs_next.swing_phase)
-        if warped != fs_next.swing_phase:
-            fs_next = dataclasses.replace(fs_next, swing_phase=warped)
-        return fs_next
+        feet_next = self.plan.foot_state(min(self.k + step_k, self.plan.n_samples - 1))
+        warped = self.clock.phase(feet_next.step_index, self.ticks + 1, feet_next.swing_phase)
+        if warped != feet_next.swing_phase:
+            feet_next = dataclasses.replace(feet_next, swing_phase=warped)
+        return feet_next
 
     def _posture(self, sensed: Sensed, ref: Reference, feet: Feet, decision) -> Posture:
         """Stage ``posture``: the whole-body IK (torso placement and analytical leg IK, the
         actuation-error correction) for the commanded CoM, the balance layer's correction and
         the repetitive correction's offset in it, on the next tick's feet."""
         frame = sensed.frame
-        t_left, t_right = feet.soles["left"], feet.soles["right"]
-        yaw = mean_angle(yaw_of(t_left), yaw_of(t_right))
+        world_T_left_sole, world_T_right_sole = feet.soles["left"], feet.soles["right"]
+        yaw = mean_angle(yaw_of(world_T_left_sole), yaw_of(world_T_right_sole))
         com_target = np.array([self.x_cmd[0, 0], self.x_cmd[1, 0], self.cfg.model.com_height])
         offset = np.zeros((2, 3))
         if self.repetitive is not None:
@@ -452,7 +453,8 @@ class WalkEngine:
             com_target[:2] += offset[:, 0]
         swing, measured_torso, blend = self._swing_frame(frame, ref.feet, feet.next)
         sol = self.ik.solve(
-            com_target, t_left, t_right, yaw, feet.support, correct=self._correct(frame),
+            com_target, world_T_left_sole, world_T_right_sole, yaw, feet.support,
+            correct=self._correct(frame),
             swing=swing, measured_torso=measured_torso, blend=blend,
         )  # fmt: skip
         return Posture(sol.q, sol.torso, com_target, offset, bool(sol.clipped))
@@ -507,7 +509,7 @@ class WalkEngine:
         local = measured_local(zmp, foot_pos, yaw_of(foot_rot), ph.sign)
         rep.observe(j, local, not self._ankles_saturated)
 
-    def _swing_frame(self, frame, fs, fs_next):
+    def _swing_frame(self, frame, feet_now, feet_next):
         """(swing side, measured torso pose, frame blend) for the IK's swing foot, or Nones.
 
         ``engine.swing_frame_blend = (0, 0)``: the measured torso frame from the second tick of
@@ -515,19 +517,19 @@ class WalkEngine:
         (:func:`~zmpwalk.engine.transitions.swing_frame_weight`).
         """
         eng = self.cfg.engine
-        if not eng.swing_in_measured_torso or fs_next.both_on_ground:
+        if not eng.swing_in_measured_torso or feet_next.both_on_ground:
             return None, None, None
         if eng.swing_frame_blend[0] == 0.0:
-            if fs.both_on_ground:
+            if feet_now.both_on_ground:
                 return None, None, None
             if eng.swing_frame_blend[1] == 0.0:
-                return fs_next.swing_side, self._measured_torso(frame, fs.support), None
-        w = swing_frame_weight(fs_next.swing_phase, *eng.swing_frame_blend)
+                return feet_next.swing_side, self._measured_torso(frame, feet_now.support), None
+        w = swing_frame_weight(feet_next.swing_phase, *eng.swing_frame_blend)
 
         def blend(commanded, measured):
             return blend_pose(commanded, measured, w)
 
-        return fs_next.swing_side, self._measured_torso(frame, fs_next.support), blend
+        return feet_next.swing_side, self._measured_torso(frame, feet_next.support), blend
 
     # ---------------------------------------------------------------- walking where it is sent
     def set_command(self, vx: float, vy: float, wz: float):
@@ -614,15 +616,15 @@ class WalkEngine:
     def _record(self, t_real, frame, estimate, ref, cmd, posture, tick_us) -> TickRecord:
         info = self.controller.info()
         bias = self.estimator.bias
-        fs, u = ref.feet, cmd.u
+        feet_now, u = ref.feet, cmd.u
         x_est, zmp_est, zmp_meas, com_enc = (estimate.x_est, estimate.zmp_est,
                                              estimate.zmp_meas, estimate.com_enc)  # fmt: skip
         step = _step_at(ref.plan, ref.k)
         command = (0.0, 0.0, 0.0) if step is None else step.command
         odom, offset = estimate.odometry_torso, posture.com_offset
         return TickRecord(
-            t=t_real, phase=int(fs.phase),
-            step=-1 if fs.step_index is None else fs.step_index,
+            t=t_real, phase=int(feet_now.phase),
+            step=-1 if feet_now.step_index is None else feet_now.step_index,
             zmp_ref_x=ref.zref[0], zmp_ref_y=ref.zref[1],
             zmp_meas_x=zmp_meas[0], zmp_meas_y=zmp_meas[1],
             zmp_est_x=zmp_est[0], zmp_est_y=zmp_est[1],
@@ -634,8 +636,8 @@ class WalkEngine:
             controller_us=cmd.controller_us, tick_us=tick_us,
             qp_active=info.get("qp_active", 0), qp_status=info.get("qp_status", ""),
             ik_clipped=int(posture.clipped),
-            plan_left_x=fs.left.x, plan_left_y=fs.left.y,
-            plan_right_x=fs.right.x, plan_right_y=fs.right.y,
+            plan_left_x=feet_now.left.x, plan_left_y=feet_now.left.y,
+            plan_right_x=feet_now.right.x, plan_right_y=feet_now.right.y,
             odom_x=odom[0], odom_y=odom[1], odom_yaw=odom[2],
             cmd_vx=command[0], cmd_vy=command[1], cmd_wz=command[2],
             com_offset_x=offset[0, 0], com_offset_y=offset[1, 0],
