@@ -121,6 +121,8 @@ class _Walk:
     target: tuple[float, float, float] | None = None
     viewer: bool = False
     view: object = None
+    requested: tuple[float, float, float] | None = None  # the command line's command
+    clipped: list = dataclasses.field(default_factory=list)  # clips before the walk
     start_frame: tuple[float, float, float] = (0.0, 0.0, 0.0)
     backend: object = None
 
@@ -215,11 +217,13 @@ def run_walk(
         warn(stream, "no display for the viewer, running headless")
         viewer = False
     cfg = configured(cfg, backend)
+    requested = (cfg.engine.speed, cfg.engine.lateral, cfg.engine.turn)
     cfg, commands, warnings = steered_config(cfg, commands, target, viewer)
     for message in warnings:
         warn(stream, message)
     run = _Walk(cfg, out, pushes, stream, plots=plots, commands=commands, target=target,
-                viewer=viewer, backend=backend, view=view)  # fmt: skip
+                viewer=viewer, backend=backend, view=view, requested=requested,
+                clipped=[w for w in warnings if "clipped" in w])  # fmt: skip
     t_start = time.perf_counter()
     claimed = False
     try:
@@ -417,12 +421,13 @@ def _context(run: _Walk, plan, columns) -> dict:
     controller = getattr(engine, "controller", None)
     stats = getattr(getattr(controller, "controller", None), "stats", None)
     qp = dataclasses.asdict(stats) if dataclasses.is_dataclass(stats) else None
-    clips = [c.message() for c in plan.command_clips if c.clipped]
+    clips = run.clipped + [c.message() for c in plan.command_clips if c.clipped]
+    vx, vy, wz = run.requested or (cfg.engine.speed, cfg.engine.lateral, cfg.engine.turn)
     return {
         "controller": cfg.engine.controller,
         "sensors": cfg.sensors.profile,
         "terrain": cfg.robot.ground,
-        "commanded": {"vx": cfg.engine.speed, "vy": cfg.engine.lateral, "wz": cfg.engine.turn},
+        "commanded": {"vx": vx, "vy": vy, "wz": wz},
         "commanded_applied": None
         if applied is None
         else {"vx": applied[0], "vy": applied[1], "wz": applied[2]},
@@ -456,8 +461,8 @@ def steered_config(
     With a command source, a target or the viewer the walk's length comes from them
     (``engine.max_duration_s`` at most) and the engine starts from a zero command; the gait is
     the default one if every known command fits its timing, else the fast one
-    (:func:`zmpwalk.gait.envelope.gait_for_commands`; a keyboard can ask anything). Schedule
-    values beyond the envelope give a clip warning here, before the walk.
+    (:func:`zmpwalk.gait.envelope.gait_for_commands`; a keyboard can ask anything). A command
+    or schedule value beyond the envelope gives a clip warning here, before the walk.
     """
     from zmpwalk.engine.commands import KeyboardSource
 
@@ -468,15 +473,13 @@ def steered_config(
     if viewer and commands is None:
         commands = KeyboardSource()
     if commands is None and target is None:
-        # one command: the fast gait if it needs it and it is inside the fast gait's envelope
-        # (a command beyond the envelope is clipped on the default timing, as before)
+        # one command: the fast gait when it is beyond the default envelope, clipped (its
+        # direction kept) to the fast gait's: a larger request never walks slower
         eng = cfg.engine
         command = (eng.speed, eng.lateral, eng.turn)
         gait = gait_for_commands(cfg.gait, [command])
-        if gait is not cfg.gait and envelope_clip(*command, gait).clipped:
-            gait = cfg.gait
         clip = envelope_clip(*command, gait)  # the axes share the envelope's budget
-        if "budget" not in clip.clipped_axes:
+        if not clip.clipped:
             return dataclasses.replace(cfg, gait=gait), None, []
         vx, vy, wz = clip.applied
         engine = dataclasses.replace(cfg.engine, speed=vx, lateral=vy, turn=wz)

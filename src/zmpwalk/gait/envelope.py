@@ -21,7 +21,7 @@ from collections.abc import Iterable, Sequence
 from zmpwalk.gait.config import GaitConfig
 from zmpwalk.gait.footsteps import CommandClip, clip_command, command_limits
 
-__all__ = ["fast_gait", "fits", "gait_for_commands", "envelope_clip"]
+__all__ = ["fast_gait", "budget", "fits", "gait_for_commands", "envelope_clip"]
 
 
 def fast_gait(cfg: GaitConfig) -> GaitConfig:
@@ -37,39 +37,46 @@ def fast_gait(cfg: GaitConfig) -> GaitConfig:
     )
 
 
-def fits(cfg: GaitConfig, command: Sequence[float], tol: float = 1e-9) -> bool:
-    """Whether ``command = (vx, vy, wz)`` is within the limits of ``cfg``'s timing."""
+def budget(cfg: GaitConfig, command: Sequence[float]) -> float:
+    """How much of ``cfg``'s envelope ``command = (vx, vy, wz)`` takes:
+    ``|vx| / vx_lim + |vy| / vy_max + |wz| / wz_max`` (``vx_lim`` the forward or backward
+    limit of :func:`~zmpwalk.gait.footsteps.command_limits`); 1 on the envelope's edge."""
     lim = command_limits(cfg)
     vx, vy, wz = (float(c) for c in command)
-    return (
-        lim["vx_min"] - tol <= vx <= lim["vx_max"] + tol
-        and abs(vy) <= lim["vy_max"] + tol
-        and abs(wz) <= lim["wz_max"] + tol
-    )
+    return (abs(vx) / (lim["vx_max"] if vx >= 0 else -lim["vx_min"]) + abs(vy) / lim["vy_max"]
+            + abs(wz) / lim["wz_max"])  # fmt: skip
+
+
+def fits(cfg: GaitConfig, command: Sequence[float], tol: float = 1e-9) -> bool:
+    """Whether ``command = (vx, vy, wz)`` is within the envelope of ``cfg``'s timing (its
+    :func:`budget` at most 1)."""
+    return budget(cfg, command) <= 1.0 + tol
 
 
 def gait_for_commands(
     cfg: GaitConfig, commands: Iterable[Sequence[float]], live: bool = False
 ) -> GaitConfig:
-    """The gait to walk ``commands`` with: ``cfg`` if they all fit its timing (and the walk is
-    not ``live``), else :func:`fast_gait` (beyond which commands are clipped)."""
+    """The gait to walk ``commands`` with: ``cfg`` if they all fit its envelope (and the walk
+    is not ``live``), else :func:`fast_gait` (beyond which commands are clipped)."""
     if live or not all(fits(cfg, c) for c in commands):
         return fast_gait(cfg)
     return cfg
 
 
 def envelope_clip(vx: float, vy: float, wz: float, cfg: GaitConfig) -> CommandClip:
-    """A command clipped to the envelope of ``cfg``'s gait: each axis to
-    :func:`~zmpwalk.gait.footsteps.command_limits`, then the three together scaled (direction
-    kept) into the budget ``|vx| / vx_lim + |vy| / vy_max + |wz| / wz_max <= 1`` (``vx_lim``
-    the forward or backward limit), as RoboCup walks share one step size between the axes; the
-    single-axis walks of the envelope are on its edge. Reported as clipped axis ``"budget"``."""
-    clip = clip_command(vx, vy, wz, cfg)
-    lim = command_limits(cfg)
-    ax, ay, aw = clip.applied
-    budget = abs(ax) / (lim["vx_max"] if ax >= 0 else -lim["vx_min"]) + abs(ay) / lim["vy_max"]
-    budget += abs(aw) / lim["wz_max"]
-    if budget <= 1.0 + 1e-9:
-        return clip
-    applied = (ax / budget, ay / budget, aw / budget)
-    return CommandClip(clip.requested, applied, (*clip.clipped_axes, "budget"))
+    """A command clipped to the envelope of ``cfg``'s gait: scaled, its direction kept, into
+    the budget ``|vx| / vx_lim + |vy| / vy_max + |wz| / wz_max <= 1`` (:func:`budget`), as
+    RoboCup walks share one step size between the axes; the single-axis walks of the envelope
+    are on its edge. The clip is monotone: along one direction a larger request never gives a
+    smaller command. Reported as clipped axes the ones that changed, and ``"budget"`` when
+    more than one axis shares the cut."""
+    requested = clip_command(vx, vy, wz, cfg).requested  # finite, or a ValueError naming it
+    share = budget(cfg, requested)
+    if share <= 1.0 + 1e-9:
+        return CommandClip(requested, requested, ())
+    applied = tuple(v / share for v in requested)
+    axes = tuple(n for n, r, a in zip(("vx", "vy", "wz"), requested, applied, strict=True)
+                 if abs(r - a) > 1e-9)  # fmt: skip
+    if len(axes) > 1:
+        axes = (*axes, "budget")
+    return CommandClip(requested, applied, axes)
