@@ -39,10 +39,13 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/zmpwalk bench --json benchmarks/results.json
 
-# docs/reference/config.md, generated from the keys' declarations (tests/test_config_reference.py)
+# docs/reference/config.md and cli.md, generated from the keys' declarations and the parsers
+# (tests/test_config_reference.py, tests/test_cli_reference.py)
 reference: $(STAMP)
 	$(BIN)/zmpwalk config --reference > docs/reference/config.md.tmp
 	mv docs/reference/config.md.tmp docs/reference/config.md
+	$(BIN)/python -m zmpwalk.cli_reference > docs/reference/cli.md.tmp
+	mv docs/reference/cli.md.tmp docs/reference/cli.md
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info
