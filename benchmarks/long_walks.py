@@ -2,7 +2,8 @@
 
 Walks of 30, 300 and 3000 steps at 0.21 m/s and an open-ended walk on a 10-minute random command
 schedule (a new command every 1-4 s, ``zmpwalk.bench.engine.random_schedule``), each as its own
-``zmpwalk walk --no-plots`` process (default configuration, realistic sensors): per walk the
+``zmpwalk walk --no-plots`` process (default configuration, realistic sensors,
+``engine.max_duration_s`` 3600 s so that no walk is stopped early): per walk the
 engine tick (``tick_us`` of its ``log.csv``: median, p99, p99.9, max), the ticks at the first
 tick of each single support (the re-anchoring), the deadline misses against the 10 ms period
 and the process's peak resident memory. Ratios are to the 30-step walk of the same run (this
@@ -65,9 +66,12 @@ def main(argv=None) -> int:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        long = tmp / "long.toml"  # a walk may last an hour (the default stops one at 120 s)
+        long.write_text("[engine]\nmax_duration_s = 3600.0\n")
         for n in args.steps:
             print(f"walking {n} steps at 0.21 m/s", file=sys.stderr, flush=True)
-            rows[f"{n} steps"] = _walk(["--steps", str(n), "--speed", "0.21"], tmp / f"w{n}")
+            rows[f"{n} steps"] = _walk(["--steps", str(n), "--speed", "0.21", "--config",
+                                        str(long)], tmp / f"w{n}")  # fmt: skip
         if args.schedule_s > 0:
             path = tmp / "schedule.csv"
             with path.open("w", newline="") as fh:
@@ -76,8 +80,8 @@ def main(argv=None) -> int:
                 for t, cmd in random_schedule(args.schedule_s, seed=0):
                     w.writerow([f"{t:.2f}", *cmd])
             print(f"walking a {args.schedule_s:g} s command schedule", file=sys.stderr, flush=True)
-            rows[f"{args.schedule_s:g} s schedule"] = _walk(["--commands", str(path)],
-                                                           tmp / "schedule")  # fmt: skip
+            rows[f"{args.schedule_s:g} s schedule"] = _walk(
+                ["--commands", str(path), "--config", str(long)], tmp / "schedule")
     base = rows[f"{args.steps[0]} steps"]
     for r in rows.values():
         r["median_ratio"] = r["median_us"] / base["median_us"]

@@ -3,7 +3,7 @@
 A walk keeps nothing per tick in memory (design note ``docs/design/tick.md``, "Constant
 memory"): every :class:`~zmpwalk.engine.record.TickRecord` goes to ``log.csv`` as it is made,
 and when the walk ends :func:`read_columns` reads back only the columns the metrics and the
-plots need, in chunks, the times (``t``, ``t_truth``) as float64 and the other values as
+plots need, in chunks of 2000 rows, the times (``t``, ``t_truth``) as float64 and the other values as
 float32 (a 3000-step walk, 108,000 ticks: about 18 MB). The log holds nine significant digits;
 float32 keeps seven, 15 um at 200 m from the start, far below what the metrics report.
 """
@@ -46,11 +46,12 @@ class LogColumns(dict):
 
 
 def read_columns(
-    path: str | Path, rows: int | None = None, columns=METRIC_COLUMNS, chunk_rows: int = 20_000
+    path: str | Path, rows: int | None = None, columns=METRIC_COLUMNS, chunk_rows: int = 2_000
 ) -> LogColumns:
     """The ``columns`` of a walk log (those it has), ``rows`` rows at most (the rows its writer
     completed: a last row cut by a killed process is left out), read ``chunk_rows`` at a time
-    into preallocated arrays."""
+    into preallocated arrays (the parser tokenises every column of a chunk: 2000 rows of the
+    walk log's 130 columns take about 3 MB while they are read)."""
     path = Path(path)
     out = LogColumns()
     out.qp_status_counts, out.rows = {}, 0

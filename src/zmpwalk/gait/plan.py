@@ -736,8 +736,9 @@ class FootstepPlanner:
         plan = WalkPlan(self.cfg, self.timing, self.start, steps, self._clips, self.n_steps)
         old = getattr(self, "_plan", None)
         if old is not None:
+            first = self.first_unstarted(self._k) - 2  # the swings still to come or in progress
             for i, traj in old.trajectories.items():
-                if i < len(steps) and i < len(old.steps):
+                if first <= i < len(steps) and i < len(old.steps):
                     a, b = old.steps[i], steps[i]
                     if a is b or (a.start == b.start and a.target == b.target):
                         plan.trajectories[i] = traj
