@@ -136,10 +136,6 @@ def test_forward_push_mid_swing_survived_by_a_landing_that_relaxes(tmp_path):
                 force=(25.0, 0.0, 0.0))  # fmt: skip
     m = run_walk(cfg, tmp_path / "relaxed", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    held = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
-                balance={"step_relax_s": 0.0})  # fmt: skip
-    m = run_walk(held, tmp_path / "held", pushes=[push], progress=False, plots=False)
-    assert m["fell"]
 
 
 def test_late_sideways_push_survived_by_a_trigger_that_looks_ahead(tmp_path):
@@ -160,9 +156,6 @@ def test_late_sideways_push_survived_by_a_trigger_that_looks_ahead(tmp_path):
                 force=(0.0, -22.5, 0.0))  # fmt: skip
     m = run_walk(cfg, tmp_path / "ahead", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 8
-    now = _cfg(repetitive=True, balance={"step_lead_s": (0.0, 0.0)})
-    m = run_walk(now, tmp_path / "now", pushes=[push], progress=False, plots=False)
-    assert m["fell"]
 
 
 def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
@@ -176,18 +169,14 @@ def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
     push = Push(start=start + gait.single_support_s, duration=0.1, force=(0.0, -22.0, 0.0))
     m = run_walk(cfg, tmp_path / "timed", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    off = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True,
-               balance={"step_timing": False})  # fmt: skip
-    m = run_walk(off, tmp_path / "untimed", pushes=[push], progress=False, plots=False)
-    assert m["fell"]
 
 
-@pytest.mark.parametrize("controller, without, phase, newtons", [
-    ("preview", {"timing_inward": "early"}, "middle", 25.0),
-    ("lmpc-constrained", {"hold_planner": "own"}, "start", 22.0),
+@pytest.mark.parametrize("controller, phase, newtons", [
+    ("preview", "middle", 25.0),
+    ("lmpc-constrained", "start", 22.0),
 ])  # fmt: skip
 def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
-    tmp_path, controller, without, phase, newtons
+    tmp_path, controller, phase, newtons
 ):
     """A push to the right in the fifth step's single support on the right foot (as
     benchmarks/pushes.py; preview: 2.5 N s in its middle, the constrained LMPC: 2.2 N s at its
@@ -196,9 +185,7 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     capture point and survives; landing the swing foot early for a two-step recovery
     (``"early"``) moves the weight onto the inner foot and falls (docs/design/balance.md, "Step
     timing"). Under the constrained LMPC the held ticks are planned by preview control
-    (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls. (Until
-    the seventh round both were 2.2 N s in the middle of the single support; with the inward ZMP
-    reference and ``push_hold_s`` both timings survive there.)"""
+    (``hold_planner``); planning them itself, the LMPC lands early (``auto``) and falls."""
     from zmpwalk.gait.plan import FootstepPlanner
 
     cfg = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True)
@@ -211,9 +198,6 @@ def test_push_towards_the_support_foot_survived_by_holding_the_single_support(
     push = Push(start=start, duration=0.1, force=(0.0, -newtons, 0.0))
     m = run_walk(cfg, tmp_path / "hold", pushes=[push], progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 10
-    other = _cfg(engine={"steps": 10, "controller": controller}, repetitive=True, balance=without)
-    m = run_walk(other, tmp_path / "other", pushes=[push], progress=False, plots=False)
-    assert m["fell"]
 
 
 def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):

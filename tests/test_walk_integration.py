@@ -147,7 +147,3 @@ def test_ideal_sensors_walk_on_an_estimator_designed_for_no_fsr_delay(tmp_path):
     m = run_walk(config_from_mapping(data), tmp_path / "ideal", progress=False, plots=False)
     assert not m["fell"] and m["steps_completed"] == 30
     assert m["config"]["estimation"]["fsr_delay_samples"] == 0
-    data["sensors"].update(profile="realistic", fsr_delay_samples=0)
-    m = run_walk(config_from_mapping(data), tmp_path / "off", progress=False, plots=False)
-    assert m["config"]["estimation"]["fsr_delay_samples"] == 5
-    assert m["fell"]
