@@ -41,8 +41,27 @@ EXIT_CODES = {
 EXIT_TEXT = "exit status: " + "; ".join(f"{code} {text}" for code, text in EXIT_CODES.items())
 
 
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that keeps what it declares: ``declared`` (its actions, in order)
+    and ``subcommands`` (the sub-parsers' action), for the generated command-line reference
+    (:mod:`zmpwalk.cli_reference`). The commands' parsers are of this class too."""
+
+    def __init__(self, *args, **kwargs):
+        self.declared: list[argparse.Action] = []
+        self.subcommands = None
+        super().__init__(*args, **kwargs)
+
+    def _add_action(self, action):
+        self.declared.append(action)
+        return super()._add_action(action)
+
+    def add_subparsers(self, **kwargs):
+        self.subcommands = super().add_subparsers(**kwargs)
+        return self.subcommands
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="zmpwalk",
         description="Predictive ZMP control for dynamic walking of a simulated NAO "
         "(preview control and Laguerre LMPC, after Piperakis et al.).",

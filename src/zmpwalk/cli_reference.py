@@ -48,7 +48,7 @@ def reference_markdown() -> str:
     os.environ["COLUMNS"] = _WIDTH
     try:
         parser = build_parser()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub = parser.subcommands
         out = [
             "# Command-line reference", "",
             "`zmpwalk COMMAND [options]` (or `python -m zmpwalk COMMAND`). This page lists what",
@@ -68,7 +68,7 @@ def reference_markdown() -> str:
                 out += [_cell(p.description), ""]
             out += ["```", usage, "```", "", "| option | value | default | meaning |",
                     "|---|---|---|---|"]  # fmt: skip
-            out += [r for r in (_row(a) for a in p._actions) if r is not None]
+            out += [r for r in (_row(a) for a in p.declared) if r is not None]
             out.append("")
             if p.epilog:
                 out += [_cell(p.epilog), ""]
