@@ -60,9 +60,9 @@ def test_encoder_capture_point_sees_a_velocity_change_within_two_ticks():
 
 
 def test_a_corrected_step_moves_the_next_support_on_an_anchored_plan():
-    """After the plan was anchored on a measured (slightly turned) support foot, a landing
+    """After the plan is anchored on a measured (slightly turned) support foot, a landing
     correction rebuilds the steps; the next step must stand where the corrected foot lands
-    (it used to stand on the uncorrected target, and the measured landing was then rejected)."""
+    (on the uncorrected target the measured landing would be rejected)."""
     cfg = Config()
     gait = dataclasses.replace(cfg.gait, step_correction_max=0.09)
     planner = SteeredPlanner(gait, 10, (0.14, 0.0, 0.0), ts=cfg.model.ts)
@@ -120,9 +120,10 @@ def _need(layer, e, time_left):
 @pytest.mark.parametrize("relax_s", [0.0, 0.05])
 def test_landing_correction_relaxes_to_what_touchdown_still_needs(relax_s):
     """A forward deviation that asks for a full step_max step, then falls back inside what the
-    ankle holds: by default the largest correction is held until the foot lands; with
-    step_relax_s the landing follows the smaller need, a first-order lag of step_relax_s
-    (closed form: need + (held - need) (1 - ts / tau)^k), never beyond the largest step."""
+    ankle holds: with step_relax_s 0 the largest correction is held until the foot lands; with
+    step_relax_s > 0 (the default 0.05) the landing follows the smaller need, a first-order lag
+    of step_relax_s (closed form: need + (held - need) (1 - ts / tau)^k), never beyond the
+    largest step."""
     layer = _layer_in_single_support(relax_s)
     ts, big, small = layer.ts, np.array([0.09, 0.0]), np.array([0.04, 0.0])
     need_big, reach = _need(layer, big, 0.25)

@@ -66,22 +66,21 @@ def test_balance_layer_tracks_closer_than_the_open_loop_plan(tmp_path):
     assert not on["fell"] and on["steps_completed"] == 8
     assert on["zmp_rmse_m"]["x"] < 0.02 and on["zmp_rmse_m"]["y"] < 0.02
     # no balance layer (5 % of the deviation to the controllers) tracks worse on both axes
-    # (measured on the re-anchored plan, seed 0: 15.5 / 19.0 vs 13.4 / 17.3 mm)
+    # (seed 0: 17.3 / 23.6 vs 8.7 / 9.4 mm)
     assert off["zmp_rmse_m"]["y"] > 1.05 * on["zmp_rmse_m"]["y"]
     assert off["zmp_rmse_m"]["x"] > 1.1 * on["zmp_rmse_m"]["x"]
-    # no estimate fed back (feedback_gain 0): the lateral tracking is worse. Since the swing's
-    # touch-down blend (docs/design/walking.md, "Executable commands") the open loop tracks closer
-    # too:
-    # 8 steps, seed 0: 14.9 vs 13.9 mm (+7 %); 30 steps, seeds 0-2: 14.6 vs 11.9 mm (+23 %,
-    # below the issue's 30 %; benchmarks/executable.py --set engine.feedback_gain=0.0)
+    # no estimate fed back (feedback_gain 0): the lateral tracking is worse (8 steps, seed 0:
+    # 12.2 vs 9.4 mm; 30 steps, seeds 0-2, the repetitive correction on: 9.0 vs 7.7 mm,
+    # docs/design/walking.md, "Tracking"); the open loop stays close thanks to the swing's
+    # touch-down blend (docs/design/walking.md, "Executable commands")
     assert not blind["fell"]
     assert blind["zmp_rmse_m"]["y"] > 1.04 * on["zmp_rmse_m"]["y"]
 
 
 def test_sideways_push_survived_with_the_balance_layer(tmp_path):
     """1.6 N s to the left at the start of step 5's single support (as benchmarks/pushes.py):
-    the balance layer survives it (on the open-loop plan the previous default fell; on the
-    re-anchored plan of issue 13 it survives too, so only the layer's outcome is asserted).
+    the balance layer survives it (without the layer, the controllers on 5 % of the deviation,
+    the same walk falls).
     This case's threshold lies between 1.6 and 1.8 N s for lateral gains 1.58-1.76; at 1.7 the
     outcome flips with the gain (docs/design/balance.md)."""
     cfg = _cfg(engine={"steps": 10})
@@ -93,20 +92,16 @@ def test_sideways_push_survived_with_the_balance_layer(tmp_path):
 
 
 def test_forward_push_at_the_target_impulse_survived_by_stepping_early(tmp_path):
-    """2.5 N s forward (issue 12's target) at the start of step 5's single support: the
-    touchdown step rule on the encoder capture point survives it; the first design (the step
-    decided on the estimated capture point once the CoP demand is 80 mm outside the sole)
-    falls (measured with benchmarks/pushes.py, docs/design/balance.md, "Push recovery by
-    stepping"). The default walk, as
-    the benchmark runs it (the repetitive correction on); the two rules compared without the
-    ankles' gyro damping, with which the first design survives this push too
-    (docs/design/balance.md, "Gyro damping on the support ankle"), on the same push backward
-    (since the encoder capture point keeps its
-    velocity across a change of support, the undamped robot loses the forward one with either
-    rule; docs/design/balance.md, "Step timing"). The comparison runs on the walk it was measured
-    on,
-    before the seventh round's inward ZMP reference and ankle reach (on today's default both
-    rules survive 2.0-2.3 N s backward undamped and the touchdown rule falls at 2.5)."""
+    """2.5 N s forward (the target impulse) at the start of step 5's single support: the
+    default walk, as benchmarks/pushes.py runs it (the repetitive correction on), survives it by
+    the touchdown step rule on the encoder capture point (docs/design/balance.md, "Push recovery
+    by stepping"). The rule also survives the same push backward without the ankles' gyro
+    damping (docs/design/balance.md, "Gyro damping on the support ankle"), here on a walk with
+    the single-support reference ZMP at the sole centre (``gait.zmp_offset_y`` 0) and the
+    lateral reach trusted in full (``step_reach`` (0.5, 1.0)); the default walk without the
+    damping survives it too. The undamped robot is pushed backward, not forward: the encoder
+    capture point keeps its velocity across a change of support, and the undamped robot loses
+    the forward push (docs/design/balance.md, "Step timing")."""
     push = Push(start=2.36, duration=0.1, force=(25.0, 0.0, 0.0))
     m = run_walk(_cfg(engine={"steps": 10}, repetitive=True), tmp_path / "default",
                  pushes=[push], progress=False, plots=False)  # fmt: skip
@@ -159,9 +154,9 @@ def test_late_sideways_push_survived_by_a_trigger_that_looks_ahead(tmp_path):
 
 
 def test_sideways_push_survived_by_re_timing_the_step(tmp_path):
-    """2.2 N s to the right (issue 12's target) in the double support after step 5, before the
-    right foot swings (preview control, as benchmarks/pushes.py): the default walk re-times
-    that swing (balance/timing.py) and survives; with the step timing off it falls
+    """2.2 N s to the right (the sideways target impulse) in the double support after step 5,
+    before the right foot swings (preview control, as benchmarks/pushes.py): the default walk
+    re-times that swing (balance/timing.py) and survives; with the step timing off it falls
     (docs/design/balance.md, "Step timing")."""
     cfg = _cfg(engine={"steps": 10, "controller": "preview"}, repetitive=True)
     gait = cfg.gait
@@ -205,9 +200,8 @@ def test_a_pushed_walk_keeps_its_full_steps_to_the_stop(tmp_path, monkeypatch):
     (constrained LMPC, 10 steps): the push towards the support foot is held and survived, and
     the push cancels the stop ramp, so the walk goes its full length: the commanded end pose
     and the robot's true one are about a step's ramp share (2/3 + 1/3 of vx T, ~5 cm) further
-    than with the ramp kept (docs/design/walking.md, "The stop"). (Until the seventh round this walk
-    fell after the last step's lift-off with the ramp kept; on today's default the probed
-    pushes survive either way.)"""
+    than with the ramp kept (docs/design/walking.md, "The stop"). The walk with the ramp kept
+    stands too."""
     from zmpwalk.gait import anchoring
     from zmpwalk.gait.plan import FootstepPlanner
 

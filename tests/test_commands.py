@@ -1,4 +1,4 @@
-"""Walking where it is sent (issue 13): schedules, targets, the envelope, odometry, steering.
+"""Walking where it is sent: schedules, targets, the envelope, odometry, steering.
 
 The pure parts are checked against independent computations; the closed-loop behaviour by a
 few short walks on the simulated NAO (marked slow)."""

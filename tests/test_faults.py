@@ -1,5 +1,5 @@
 """Fault injection: every way a run can go wrong ends in a marked, consistent result and a
-documented exit status, never a traceback (issue 16, items 1-8).
+documented exit status, never a traceback (sections 1-8 below).
 
 Short walks (1-4 steps, ideal sensors, no plots where the item allows) keep this file fast.
 """
@@ -70,7 +70,7 @@ def test_the_health_check_sees_each_kind_of_blow_up(state, words):
 def test_a_physics_blow_up_is_sim_unstable_never_a_walk(tmp_path, capsys, monkeypatch):
     from zmpwalk.nao import disturbances
 
-    monkeypatch.setattr(disturbances, "MAX_PUSH_FORCE_N", float("inf"))  # the old, unbounded push
+    monkeypatch.setattr(disturbances, "MAX_PUSH_FORCE_N", float("inf"))  # an unbounded push
     out = tmp_path / "w"
     argv = ["walk", "--steps", "4", "--push", "1,1e308,0,0.1", "--fail-on-fall", "--no-plots",
             "--no-progress", "--sensors", "ideal", "--out", str(out)]  # fmt: skip

@@ -207,7 +207,7 @@ def identified(tmp_path_factory) -> Path:
 @pytest.mark.slow
 def test_identify_recovers_the_mode_and_lag_of_the_step_response(identified):
     """On both axes the model in plant.toml has the mode frequency and the mean lag of the
-    logged step response within 10 % (issue 12), each computed independently: the reading from
+    logged step response within 10 %, each computed independently: the reading from
     identify.csv, the model's lag and peak from scipy's step response of its keys."""
     doc = json.loads((identified / "identify.json").read_text())
     plant = load_config(identified / "plant.toml").plant

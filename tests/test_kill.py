@@ -1,4 +1,4 @@
-"""Killing a 30-step walk at random moments leaves a consistent folder (issue 16).
+"""Killing a 30-step walk at random moments leaves a consistent folder.
 
 20 trials each of SIGINT, SIGTERM and SIGKILL (``tests/kill_driver.py`` forks each walk from a
 process that imported zmpwalk once, so a trial costs the walk, not the interpreter's start; the

@@ -18,7 +18,7 @@ CONTRACT_HEADER = (
     "qp_active,qp_status,ik_clipped,plan_left_x,plan_left_y,plan_right_x,plan_right_y,t_truth,"
     "force_left_z,force_right_z,zmp_outside,zmp_outside_m,zmp_ref_feet_x,zmp_ref_feet_y,"
     "bias_true_x,bias_true_y"
-    # issue 13 (appended, so that the columns before keep their places)
+    # odometry, command and torso pose (appended, so that the columns before keep their places)
     ",odom_x,odom_y,odom_yaw,cmd_vx,cmd_vy,cmd_wz,torso_x,torso_y,torso_yaw"
 )
 

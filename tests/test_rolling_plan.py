@@ -1,6 +1,6 @@
 """The rolling plan: windows sampled on demand, steps planned to a horizon (docs/design/tick.md).
 
-Each check holds the rolling plan against a plan built the old way: every step planned at once
+Each check holds the rolling plan against a plan built whole: every step planned at once
 and the whole plan sampled segment by segment from :func:`zmpwalk.gait.timeline.sample_layout`
 (written out here, independently of :meth:`WalkPlan.window`).
 """
@@ -26,7 +26,7 @@ NAMES = ("zmp_x", "zmp_y", "theta", "cos_theta", "sin_theta", "center_x", "cente
 
 
 def full_samples(plan) -> dict[str, np.ndarray]:
-    """The whole plan sampled the old way: a begin and end value per segment, blended by the
+    """The whole plan sampled at once: a begin and end value per segment, blended by the
     layout's weights (stance yaws kept continuous with the first and last supports)."""
     cfg = plan.cfg
     steps = plan.steps
@@ -141,7 +141,8 @@ def test_work_per_change_does_not_grow_with_the_walk():
 def test_a_long_scripted_walk_runs_in_bounded_memory():
     """1500 steps walked through the rolling planner (advance, anchor, a command change every
     50 steps): the memory it holds grows by no more than its step records (under 1.6 kB a
-    step), far from the sampled plan of the old way (36 samples x 8 arrays a step)."""
+    step), far from what the whole plan sampled at once would hold (36 samples x 8 arrays a
+    step)."""
     planner = SteeredPlanner(CFG, 1500, (0.2, 0.0, 0.0), horizon_ticks=173)
     tracemalloc.start()
     try:

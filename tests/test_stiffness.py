@@ -125,8 +125,8 @@ def test_no_estimate_without_single_support_and_prior_without_data():
 @pytest.mark.slow
 def test_stiff_robot_walk_estimates_its_stiffness_and_tracks(tmp_path):
     """kp 200 (four times the nominal): the estimate lands within 30 % and, softened to the
-    nominal robot through the servos' stiffness, the walk tracks within the issue's 20 mm on
-    both axes (without the estimate: 45 / 23 mm on this walk)."""
+    nominal robot through the servos' stiffness, the walk tracks within the robustness target's
+    20 mm on both axes (without the estimate: 47 / 26 mm on this walk)."""
     from zmpwalk.config import Config, config_from_mapping, config_to_mapping
     from zmpwalk.engine.run import run_walk
 

@@ -47,10 +47,10 @@ def test_turning_walk(tmp_path):
 
 
 def test_sideways_walk_of_twenty_steps_does_not_build_up_a_rocking(tmp_path):
-    """The acceptance walk that fell after its last step (sensor seed 1) when the estimate
-    feedback (``engine.feedback_gain`` 0.1) drove a limit cycle at the gait's two-step period:
-    the deviation grew step after step, the torso rocked up to 0.6 rad and the lateral ZMP RMSE
-    was 51-57 mm on every seed. Below the onset the torso stays within ~0.07 rad."""
+    """The 20-step sideways acceptance walk on sensor seed 1 checks for a rocking that builds
+    up: an estimate feedback that drives a limit cycle at the gait's two-step period grows the
+    deviation step after step until the torso rocks and the walk falls. The default walk ends
+    standing, the torso within 0.03 rad and the lateral ZMP within 8 mm RMS."""
     data = config_to_mapping(Config())
     data["engine"].update(controller="lmpc-constrained", speed=0.0, lateral=0.05, steps=20)
     data["sensors"]["seed"] = 1
@@ -108,21 +108,23 @@ def test_standing_bias_estimate_converges_to_the_injected_bias(tmp_path):
 def test_without_the_delay_filter_and_the_bias_state_the_same_walk_tracks_worse(
     tmp_path, controller
 ):
-    """The issue's ablation on the robot, in the loop where it was measured: the controllers
-    act on 5 % of the estimated deviation (the balance layer off) on the open-loop plan (not
-    re-anchored on the measured feet): the same 10-step walk (same sensor seed) with the
-    FSR-delay filter and the bias state switched off tracks the reference worse (measured:
-    y RMSE +22-24 %, x +9-10 %). With the balance layer they no longer change the tracking
-    (docs/design/walking.md); tests/test_balance_walk.py checks that the estimate matters there."""
+    """The estimation ablation on the robot, in a loop where the estimate drives the controllers
+    directly: they act on 5 % of the estimated deviation (the balance layer off) on the open-loop
+    plan (not re-anchored on the measured feet), without the swing frame blend, the ankle
+    damping, the repetitive correction, the start and stop ramps and the inward ZMP reference:
+    the same 10-step walk (same sensor seed) with the FSR-delay filter and the bias state
+    switched off tracks the reference worse (measured: y RMSE +22-24 %, x +9-10 %). With the
+    balance layer they matter less (docs/design/estimation.md, "The estimate matters in the
+    walk"); tests/test_balance_walk.py checks that the estimate matters there."""
     rmse = {}
     for name, est in (("full", {}), ("off", {"delay_filter": False, "bias_state": False})):
         data = config_to_mapping(Config())
         data["engine"].update(controller=controller, speed=0.14, steps=10, feedback_gain=0.05)
         data["engine"]["anchor_on_odometry"] = False
-        data["engine"]["swing_frame_blend"] = (0.0, 0.0)  # the swing frame switch of then
-        data["engine"]["stabilizer_gyro"] = (0.0, 0.0)  # no ankle damping then
+        data["engine"]["swing_frame_blend"] = (0.0, 0.0)  # the swing frame switched at once
+        data["engine"]["stabilizer_gyro"] = (0.0, 0.0)  # no ankle damping
         data["balance"]["enabled"] = False
-        data["repetitive"]["enabled"] = False  # neither the learned correction of later
+        data["repetitive"]["enabled"] = False  # nor the learned correction
         data["gait"]["start_ramp_steps"] = 0  # nor the start ramp
         data["gait"]["stop_ramp_steps"] = 0  # nor the stop ramp
         data["gait"]["zmp_offset_y"] = 0.0  # nor the inward ZMP reference

@@ -229,7 +229,8 @@ class RepetitiveConfig:
     model: str = param(
         "mode", choices=("mode", "full"),
         doc="plant model of eq. R3: the [plant] compliance mode alone, or with its fast share "
-        "(the full eq. P1; its phase above ~5 Hz made the walks' 11 Hz harmonic diverge)",
+        "(the full eq. P1; the default 30-step walk tracks 14.7 / 10.4 mm RMS with it, "
+        "11.1 / 8.4 with the mode alone)",
     )  # fmt: skip
     max_hz: float = param(
         12.0, gt=0.0, le=50.0,

@@ -417,7 +417,7 @@ def _target(text: str, measured: str, met: bool | None) -> dict:
 
 
 def evaluate_targets(rows: dict[str, Row], with_sim: bool = True) -> list[dict]:
-    """The issue's targets against the measured rows (``met`` None: not measured in this run)."""
+    """The suite's targets against the measured rows (``met`` None: not measured in this run)."""
     return (_exact_solver_targets(rows) + _penalty_solver_targets(rows)
             + _conventional_targets(rows) + _fast_step_targets(rows)
             + _simulated_nao_targets(rows, with_sim))

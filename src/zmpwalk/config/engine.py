@@ -80,7 +80,8 @@ class EngineConfig:
         doc="fractions of the swing over which the swing foot's frame ramps from the commanded "
         "to the measured torso after lift-off, and back before touch-down (0: it switches in "
         "one tick at that end; docs/design/walking.md, \"Executable commands\": with the "
-        "touch-down blend y tracks 11.9 mm RMS at 0.14 m/s, 17.6 mm without)",
+        "touch-down blend y tracks 7.7 mm RMS at 0.14 m/s (constrained LMPC, 30 steps), 8.8 mm "
+        "without)",
     )  # fmt: skip
     rate_limit: str = param(
         "off", choices=("off", "joint", "leg", "sagittal", "weighted"),
@@ -103,7 +104,8 @@ class EngineConfig:
     anchor_on_odometry: bool = param(
         True,
         doc="re-anchor the plan on the support foot measured by legged odometry at each change "
-        "of support, and map the CoM / ZMP through it (false: the open-loop plan of before)",
+        "of support, and map the CoM / ZMP through it (false: the open-loop plan, its steps "
+        "where they were planned)",
     )
     odometry_heading: str = param(
         "imu", choices=("imu", "encoders"),

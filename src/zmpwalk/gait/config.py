@@ -123,8 +123,9 @@ class GaitConfig:
     anchor_weights: tuple[float, float, float] = param(
         (1.0, 0.0, 1.0), ge=0.0, le=1.0,
         doc="how far the plan's support foot is moved onto the measured one at each change of "
-        "support: (forward, lateral, yaw); 0 keeps the plan's pose on that axis (lateral 1 made "
-        "sideways walks track 52 mm RMS instead of 23, docs/design/walking.md)",
+        "support: (forward, lateral, yaw); 0 keeps the plan's pose on that axis (lateral 1 "
+        "tracks a 0.05 m/s sideways walk 7.7 mm RMS in y instead of 7.5, "
+        "docs/design/walking.md)",
     )  # fmt: skip
     anchored: bool = param(
         True,
@@ -140,8 +141,8 @@ class GaitConfig:
         0.06, gt=0.0, le=0.5,
         doc="a measured support foot farther than this from the plan is not trusted (a foot "
         "not yet down at the change of support): the plan keeps it and odometry assumes it [m] "
-        "(a pushed step landing 3-6 cm short is trusted: docs/design/balance.md, \"Step timing\" "
-        "the support foot\")",
+        "(a pushed step landing 3-6 cm short is trusted: docs/design/balance.md, \"Step "
+        "timing\")",
     )  # fmt: skip
     anchor_gate_rad: float = param(
         0.15, gt=0.0, le=1.0, doc="the same gate on the support foot's yaw [rad]"

@@ -9,8 +9,7 @@ reaches the envelope caps (``max_speed_x`` 0.30, ``max_speed_x_backward`` 0.10, 
 0.15 m/s, ``max_turn`` 1.0 rad/s), which are what the simulated NAO was measured to walk
 (docs/design/walking.md). The timing is chosen once per walk, before it starts, from the commands
 known then (a schedule, a target, the command line): a walk whose commands fit the default timing
-walks exactly as before; a walk that may get any command (a keyboard, ``live=True``) takes the fast
-gait.
+walks on it; a walk that may get any command (a keyboard, ``live=True``) takes the fast gait.
 """
 
 from __future__ import annotations
