@@ -231,7 +231,7 @@ class SteeredPlanner(FootstepPlanner):
                 steps[j + 1 :] = _moved_after(steps[j + 1 :], j, target.x - st.target.x,
                                               target.y - st.target.y)  # fmt: skip
         self._steps = steps
-        self._commands = list(self.nominal_planner.commands)
+        self._commands = self.nominal_planner.commands  # shared, not copied (read only here)
         self._plan = self._sampled(self._steps)
 
     def _grow(self, until: int) -> None:

@@ -694,9 +694,10 @@ class FootstepPlanner:
         return tuple(self._steps)
 
     @property
-    def commands(self) -> tuple[tuple[float, float, float], ...]:
-        """The command of every step of the walk (after clipping and ramps)."""
-        return tuple(self._commands)
+    def commands(self) -> Sequence[tuple[float, float, float]]:
+        """The command of every step of the walk (after clipping and ramps); not copied (read
+        only: :meth:`replace_commands` changes them)."""
+        return self._commands
 
     def step_list(self) -> Sequence[Step]:
         """The steps planned so far, not copied (for a planner built on this one: read only)."""
