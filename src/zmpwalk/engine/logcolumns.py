@@ -4,8 +4,9 @@ A walk keeps nothing per tick in memory (design note ``docs/design/tick.md``, "C
 memory"): every :class:`~zmpwalk.engine.record.TickRecord` goes to ``log.csv`` as it is made,
 and when the walk ends :func:`read_columns` reads back only the columns the metrics and the
 plots need, in chunks of 2000 rows, the times (``t``, ``t_truth``) as float64 and the other
-values as float32 (a 3000-step walk, 108,000 ticks: about 18 MB). The log holds nine significant digits;
-float32 keeps seven, 15 um at 200 m from the start, far below what the metrics report.
+values as float32 (a 3000-step walk, 108,000 ticks: about 18 MB). The log holds nine
+significant digits; float32 keeps seven, 15 um at 200 m from the start, far below what the
+metrics report.
 """
 
 from __future__ import annotations
