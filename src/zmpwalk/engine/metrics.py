@@ -244,24 +244,25 @@ def period_tracking(log: Mapping, ref_names: tuple[str, str], ts: float, rows) -
     if COL.zmp_period_mean_x not in log:
         return none
 
-    def cols(*names: str) -> np.ndarray:
-        return np.column_stack([np.asarray(log[n], dtype=float) for n in names])
-
     t, t_truth = np.asarray(log[COL.t], float), np.asarray(log[COL.t_truth], float)
-    ref = cols(*ref_names)
-    r0, r1 = reference_at(t, ref, t_truth - ts), reference_at(t, ref, t_truth)
-    mean = cols(COL.zmp_period_mean_x, COL.zmp_period_mean_y)
-    std = cols(COL.zmp_period_std_x, COL.zmp_period_std_y)
-    ramp = cols(COL.zmp_period_ramp_x, COL.zmp_period_ramp_y)
-    ok = np.asarray(rows, dtype=bool) & np.all(np.isfinite(np.hstack([mean, std, ramp, r0, r1])), 1)
-    if not ok.any():
-        return none
-    sq = period_squared_error(mean[ok], std[ok], ramp[ok], r0[ok], r1[ok])
-    return {
-        keys[0]: _xy(np.sqrt(np.mean(sq, axis=0)).tolist()),
-        keys[1]: _xy(np.sqrt(np.mean((mean[ok] - 0.5 * (r0[ok] + r1[ok])) ** 2, axis=0)).tolist()),
-        keys[2]: _xy(np.sqrt(np.mean(std[ok] ** 2, axis=0)).tolist()),
-    }
+    rows = np.asarray(rows, dtype=bool)
+    out = {key: [] for key in keys}
+    for axis, ref_name in zip("xy", ref_names, strict=True):  # one axis at a time: less memory
+        ref = np.asarray(log[ref_name], dtype=float)[:, None]
+        r0, r1 = reference_at(t, ref, t_truth - ts)[:, 0], reference_at(t, ref, t_truth)[:, 0]
+        del ref
+        mean, std, ramp = (np.asarray(log[COL.axis(f"zmp_period_{m}", axis)], dtype=float)
+                           for m in ("mean", "std", "ramp"))  # fmt: skip
+        ok = rows.copy()
+        for v in (mean, std, ramp, r0, r1):
+            ok &= np.isfinite(v)
+        if not ok.any():
+            return none
+        mean, std, ramp, r0, r1 = mean[ok], std[ok], ramp[ok], r0[ok], r1[ok]
+        out[keys[0]].append(float(np.sqrt(np.mean(period_squared_error(mean, std, ramp, r0, r1)))))
+        out[keys[1]].append(float(np.sqrt(np.mean((mean - 0.5 * (r0 + r1)) ** 2))))
+        out[keys[2]].append(float(np.sqrt(np.mean(std**2))))
+    return {key: _xy(values) for key, values in out.items()}
 
 
 def reference_at(t, ref, when) -> np.ndarray:
@@ -401,6 +402,8 @@ def summarize_walk(
     sim_time = float(t_truth[-1]) if n else 0.0
     end_time = float(fall_time) if fell else sim_time
     upright = t_truth < fall_time - 1e-9 if fell else np.ones(n, dtype=bool)
+    # the upright rows: a slice when that is all of them (no copy of the long columns)
+    rows = slice(None) if upright.all() else upright
 
     def col(name: str) -> np.ndarray:
         return np.asarray(log[name], dtype=float)
@@ -416,26 +419,26 @@ def summarize_walk(
     ref_world = reference_at(
         col(COL.t), np.column_stack([col(COL.zmp_ref_x), col(COL.zmp_ref_y)]), t_truth
     )
-    tracking_world = zmp_tracking(ref_world[upright], true[upright])
+    tracking_world = zmp_tracking(ref_world[rows], true[rows])
     if COL.zmp_ref_feet_x in log:
         ref = reference_at(
             col(COL.t), np.column_stack([col(COL.zmp_ref_feet_x), col(COL.zmp_ref_feet_y)]), t_truth
         )
-        tracking = zmp_tracking(ref[upright], true[upright])
+        tracking = zmp_tracking(ref[rows], true[rows])
         ref_names = (COL.zmp_ref_feet_x, COL.zmp_ref_feet_y)
     else:
         tracking, ref = tracking_world, ref_world
         ref_names = (COL.zmp_ref_x, COL.zmp_ref_y)
-    outside = col(COL.zmp_outside)[upright]
+    outside = col(COL.zmp_outside)[rows]
     outside = outside[np.isfinite(outside)]
-    jerk = np.column_stack([col(COL.jerk_x), col(COL.jerk_y)])[upright]
-    bias = np.column_stack([col(COL.bias_est_x), col(COL.bias_est_y)])[upright]
+    jerk = np.column_stack([col(COL.jerk_x), col(COL.jerk_y)])[rows]
+    bias = np.column_stack([col(COL.bias_est_x), col(COL.bias_est_y)])[rows]
     max_jerk = tuple(float(v) for v in np.max(np.abs(jerk), axis=0)) if len(jerk) else None
-    bias_mean = tail_mean(t_truth[upright], bias) if len(bias) else None
+    bias_mean = tail_mean(t_truth[rows], bias) if len(bias) else None
     injected = None
     if COL.bias_true_x in log and len(bias):
-        true_bias = np.column_stack([col(COL.bias_true_x), col(COL.bias_true_y)])[upright]
-        injected = tail_mean(t_truth[upright], true_bias)
+        true_bias = np.column_stack([col(COL.bias_true_x), col(COL.bias_true_y)])[rows]
+        injected = tail_mean(t_truth[rows], true_bias)
     bias_error = None
     if injected is not None and bias_mean is not None:
         bias_error = float(np.max(np.abs(np.subtract(bias_mean, injected))))
