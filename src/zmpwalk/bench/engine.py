@@ -31,15 +31,20 @@ __all__ = [
 
 
 def bench_config(steps: int):
-    """The default :class:`~zmpwalk.config.Config` with ideal sensors and ``steps`` steps."""
+    """The default :class:`~zmpwalk.config.Config` with ideal sensors and ``steps`` steps, as
+    the simulator runs it (:func:`~zmpwalk.engine.period.configured`: the estimator designed
+    for the ideal sensors' FSR delay, none, as ``zmpwalk walk --sensors ideal`` does)."""
+    from zmpwalk.backends import SimBackend
     from zmpwalk.config import Config
+    from zmpwalk.engine.period import configured
 
     cfg = Config()
-    return dataclasses.replace(
+    cfg = dataclasses.replace(
         cfg,
         sensors=dataclasses.replace(cfg.sensors, profile="ideal"),
         engine=dataclasses.replace(cfg.engine, steps=int(steps)),
     )
+    return configured(cfg, SimBackend())
 
 
 def _start(cfg):
