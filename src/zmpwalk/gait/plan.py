@@ -304,50 +304,73 @@ class WalkPlan:
                             last.theta + wrap_angle(mid[2] - last.theta))  # fmt: skip
         return self._stand1
 
-    def _sample(self, k0: int, k1: int) -> dict[str, np.ndarray]:
-        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan): each tick's segment, step
-        and blend weight from the timeline in closed form (:meth:`locate`, vectorised), its
-        values blended between its segment's two ends."""
+    def _segment(self, seg: int) -> tuple[int, int, bool]:
+        """(first tick, length, blended) of segment ``seg``."""
         tm, n = self.timing, self.n_steps
+        if seg == 0:
+            return 0, tm.initial_stand, False
+        if seg == 1:
+            return tm.initial_stand, tm.initial_shift, True
+        if seg == 2 + 2 * n:
+            start = tm.ss_begin(n - 1) + tm.single + tm.final_shift
+            return start, self.n_samples - start, False
+        j, double = divmod(seg - 2, 2)
+        if not double:
+            return tm.ss_begin(j), tm.single, False
+        return tm.ss_begin(j) + tm.single, tm.double if j + 1 < n else tm.final_shift, True
+
+    def _sample(self, k0: int, k1: int) -> dict[str, np.ndarray]:
+        """The arrays of ticks ``k0 .. k1 - 1`` (within the plan): the segments they cross
+        (:meth:`locate`), each one's values blended between its two ends by the timeline's
+        weights, all ticks at once."""
+        n = self.n_steps
+        begins, ends, starts, lengths, counts, blended, codes, steps_of = ([] for _ in range(8))
+        k = k0
+        seg = self.locate(k0)[0]
+        while k < k1:
+            start, length, blend = self._segment(seg)
+            if length <= 0:  # an empty stand
+                seg += 1
+                continue
+            stop = min(start + length, k1)
+            b, e = self._ends(seg)
+            begins.append(b)
+            ends.append(e)
+            starts.append(start)
+            lengths.append(length if blend else 0)
+            counts.append(stop - k)
+            j, double = divmod(seg - 2, 2)
+            code, step_of = int(Phase.DOUBLE), 0
+            if seg >= 2:
+                if seg == 2 + 2 * n or (double and j == n - 1):
+                    step_of = -1
+                elif double:
+                    step_of = j + 1
+                else:
+                    step_of = j
+                    side = self._step(j).support.side
+                    code = int(Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT)
+            codes.append(code)
+            steps_of.append(step_of)
+            k = stop
+            seg += 1
+        counts = np.array(counts)
         t = np.arange(k0, k1)
-        base, period = tm.initial_stand + tm.initial_shift, tm.single + tm.double
-        j = np.clip((t - base) // period, 0, n - 1)
-        local = t - base - j * period
-        walking = t >= base
-        single = walking & (local < tm.single)
-        final = walking & ~single & (j == n - 1)
-        final_stand = final & (local >= tm.single + tm.final_shift)
-        double = walking & ~single & ~final_stand  # a step's double support or the final shift
-        seg = np.where(t < tm.initial_stand, 0, 1)
-        seg = np.where(single, 2 + 2 * j, seg)
-        seg = np.where(double, 3 + 2 * j, seg)
-        seg = np.where(final_stand, 2 + 2 * n, seg)
-        length = np.where(final, tm.final_shift, tm.double)
-        weight = np.ones(len(t))
-        shift = ~walking & (t >= tm.initial_stand)
-        weight[shift] = (t[shift] - tm.initial_stand + 1) / max(tm.initial_shift, 1)
-        weight[double] = (local[double] - tm.single + 1) / np.maximum(length[double], 1)
+        start = np.repeat(starts, counts)
+        length = np.repeat(lengths, counts)
+        weight = np.where(length > 0, (t - start + 1) / np.maximum(length, 1), 1.0)
         if self._smooth:
-            blend = shift | double
-            w = weight[blend]
-            weight[blend] = w * w * (3.0 - 2.0 * w)
-        step_of = np.where(walking, np.where(single, j, np.where(final, -1, j + 1)), 0)
-        segments, where = np.unique(seg, return_inverse=True)
-        ends = [self._ends(int(g)) for g in segments]
-        begin = np.array([e[0] for e in ends])[where]
-        finish = np.array([e[1] for e in ends])[where]
-        values = begin + weight[:, None] * (finish - begin)
+            weight = np.where(length > 0, weight * weight * (3.0 - 2.0 * weight), 1.0)
+        begin = np.repeat(np.array(begins), counts, axis=0)
+        values = begin + weight[:, None] * (np.repeat(np.array(ends), counts, axis=0) - begin)
         if not np.all(np.isfinite(values)):
             raise ValueError("walk plan: non-finite reference (check the command and start)")
-        codes = np.full(len(t), int(Phase.DOUBLE), dtype=np.int8)
-        for s in np.unique(j[single]).tolist():
-            side = self._step(s).support.side
-            codes[single & (j == s)] = Phase.LEFT_SUPPORT if side == "left" else Phase.RIGHT_SUPPORT
         th = values[:, 4]
         arrays = {
             "zmp_x": values[:, 0], "zmp_y": values[:, 1], "theta": th, "cos_theta": np.cos(th),
             "sin_theta": np.sin(th), "center_x": values[:, 2], "center_y": values[:, 3],
-            "phase": codes, "step_of": step_of.astype(np.int32),
+            "phase": np.repeat(np.array(codes, dtype=np.int8), counts),
+            "step_of": np.repeat(np.array(steps_of, dtype=np.int32), counts),
         }  # fmt: skip
         out = {}
         for name, arr in arrays.items():
