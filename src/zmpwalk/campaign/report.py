@@ -26,7 +26,7 @@ import pandas as pd
 from zmpwalk.campaign.spec import SweepSpec
 from zmpwalk.campaign.store import read_results
 
-__all__ = ["summarize", "write_report", "plot_push_survival", "plot_distributions",
+__all__ = ["results_frame", "summarize", "write_report", "plot_push_survival", "plot_distributions",
            "survival_threshold", "METRICS"]
 
 METRICS = {"zmp_rmse_m_x": ("ZMP RMSE x [mm]", 1e3), "zmp_rmse_m_y": ("ZMP RMSE y [mm]", 1e3),
@@ -44,7 +44,7 @@ def _pyplot():
     return plt
 
 
-def _frame(spec: SweepSpec, out_dir: Path) -> pd.DataFrame:
+def results_frame(spec: SweepSpec, out_dir: Path) -> pd.DataFrame:
     """The spec's rows with ``controller`` and ``survived`` columns (other rows left out)."""
     table = read_results(out_dir)
     if table.empty:
@@ -208,7 +208,9 @@ def plot_push_survival(table: pd.DataFrame, spec: SweepSpec, path: Path) -> bool
             for a, s in enumerate(sizes):
                 for b, d in enumerate(directions):
                     if s in pivot.index and d in pivot.columns:
-                        rate[a, b] = pivot.loc[s, d]
+                        value = pivot.loc[s, d]
+                        if not pd.isna(value):  # a cell no run of this phase fell in
+                            rate[a, b] = float(value)
             mesh = ax.pcolormesh(theta_edges, r_edges, rate, cmap="RdYlGn", vmin=0, vmax=1,
                                  shading="flat")  # fmt: skip
             _threshold_line(ax, g, size, directions, theta_edges, sizes, r_edges)
@@ -317,7 +319,7 @@ def _label(v) -> str:
 def write_report(spec: SweepSpec, out_dir: str | Path) -> list[str]:
     """Write ``summary.json`` and the plots into ``out_dir``; returns the file names."""
     out = Path(out_dir)
-    table = _frame(spec, out)
+    table = results_frame(spec, out)
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(table, spec) if not table.empty else summarize(pd.DataFrame(), spec)
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")

@@ -30,7 +30,7 @@ from zmpwalk.campaign.spec import RunSpec, SweepSpec
 from zmpwalk.campaign.store import RESULTS_NAME, ResultStore
 from zmpwalk.campaign.task import row_from_metrics, run_task
 
-__all__ = ["SweepOutcome", "run_sweep", "plan_sweep", "COMPACT_EVERY"]
+__all__ = ["SweepOutcome", "run_sweep", "plan_sweep", "COMPACT_EVERY", "Cluster", "failed_row"]
 
 COMPACT_EVERY = 200  # merge the part files after this many new ones
 
@@ -61,7 +61,8 @@ def plan_sweep(spec: SweepSpec, store: ResultStore) -> tuple[list[RunSpec], int,
     return todo, len(spec.runs) - len(todo), sum(1 for r in todo if r.key in failed)
 
 
-def _failed_row(run: RunSpec, error: BaseException) -> dict:
+def failed_row(run: RunSpec, error: BaseException) -> dict:
+    """The results row of a run that raised ``error`` (its metrics empty, the error named)."""
     row = row_from_metrics(run.task(), {}, f"{type(error).__name__}: {error}", 0.0, "")
     row["worker"] = None
     return row
@@ -73,7 +74,7 @@ def _worker_version() -> str:
     return zmpwalk.__version__
 
 
-class _Cluster:
+class Cluster:
     """A Dask client on a new LocalCluster (``workers`` processes) or on ``scheduler``."""
 
     def __init__(self, workers: int | None, scheduler: str | None, stream: TextIO):
@@ -118,7 +119,7 @@ def _progress(total: int, enabled: bool, stream: TextIO):
                 dynamic_ncols=True, smoothing=0.05)  # fmt: skip
 
 
-def _results_dask(cluster: _Cluster, todo: list[RunSpec]):
+def _results_dask(cluster: Cluster, todo: list[RunSpec]):
     """``(run, row)`` pairs as the tasks finish on the cluster."""
     from distributed import as_completed
 
@@ -138,7 +139,7 @@ def _results_dask(cluster: _Cluster, todo: list[RunSpec]):
                     error = future.exception() or RuntimeError(f"task {future.status}")
                 except Exception as exc:  # noqa: BLE001 - e.g. CancelledError
                     error = exc
-                row = _failed_row(run, error)
+                row = failed_row(run, error)
             future.release()
             yield run, row
     finally:
@@ -206,7 +207,7 @@ def run_sweep(
     print(f"sweep: {len(spec.runs)} runs in the spec, {done} already in {where}, "
           f"{len(todo)} to run{note}", file=stream)  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
-    cluster = None if workers == 0 and not scheduler else _Cluster(workers, scheduler, stream)
+    cluster = None if workers == 0 and not scheduler else Cluster(workers, scheduler, stream)
     if cluster is not None:
         kind = f"scheduler {scheduler}" if scheduler else "a local Dask cluster"
         print(f"sweep: {cluster.n_workers} worker(s) on {kind}", file=stream)

@@ -215,7 +215,7 @@ def _importances(spec: TuneSpec, study) -> dict[str, float] | None:
 def _proof_side(spec: TuneSpec, mapping: dict, out: Path, scheduler: str, stream: TextIO,
                 progress: bool) -> tuple[dict, dict[str, list[dict]], bool]:  # fmt: skip
     """Run every proof batch on ``mapping`` as a sweep in ``out/<batch>``; its scores."""
-    from zmpwalk.campaign.report import _frame, summarize
+    from zmpwalk.campaign.report import results_frame, summarize
     from zmpwalk.campaign.runner import run_sweep
     from zmpwalk.campaign.store import read_results
 
@@ -228,7 +228,7 @@ def _proof_side(spec: TuneSpec, mapping: dict, out: Path, scheduler: str, stream
         if outcome.interrupted:
             return {}, {}, True
         # the sweep's summary.json (its polar maps need a grid of pushes, not random samples)
-        summary = summarize(_frame(batch, folder), batch)
+        summary = summarize(results_frame(batch, folder), batch)
         (folder / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
         table = read_results(folder)
         by_key = {r["run_key"]: r for r in

@@ -387,7 +387,7 @@ class _Tuner:
                 return
 
     def on_result(self, future) -> None:
-        from zmpwalk.campaign.runner import _failed_row
+        from zmpwalk.campaign.runner import failed_row
 
         where = self.owner.pop(future.key, None)
         if where is None:  # a walk of a pruned or finished trial, cancelled
@@ -403,7 +403,7 @@ class _Tuner:
                 error = future.exception() or RuntimeError(f"task {future.status}")
             except Exception as exc:  # noqa: BLE001 - e.g. CancelledError
                 error = exc
-            row = _failed_row(run, error)
+            row = failed_row(run, error)
         running.futures.pop(future.key, None)
         future.release()
         with signals_deferred():
@@ -470,7 +470,7 @@ def run_tune(
     """
     from tqdm import tqdm
 
-    from zmpwalk.campaign.runner import _Cluster
+    from zmpwalk.campaign.runner import Cluster
     from zmpwalk.tune.report import write_report
 
     stream = sys.stderr if stream is None else stream
@@ -498,7 +498,7 @@ def run_tune(
             print(f"tune: {target} trials asked, {counts['done']} already in {out / JOURNAL_NAME}, "
                   f"{remaining} to run{note}; {walks} walks per trial", file=stream)  # fmt: skip
             if remaining or proof:
-                cluster = _Cluster(workers, scheduler, stream)
+                cluster = Cluster(workers, scheduler, stream)
                 kind = f"scheduler {scheduler}" if scheduler else "a local Dask cluster"
                 print(f"tune: {cluster.n_workers} worker(s) on {kind}", file=stream)
             if remaining:
