@@ -34,7 +34,8 @@ after_s = 0.5
 """
 # timing and the cluster-specific entries differ from run to run by nature
 TIMING = ("wall_time_s", "realtime_factor", "controller_step_us_median", "controller_step_us_p99",
-          "engine_tick_us_median", "engine_tick_us_p99")  # fmt: skip
+          "engine_tick_us_median", "engine_tick_us_p99", "engine_tick_us_p999",
+          "engine_tick_us_max", "deadline_misses")  # fmt: skip
 
 
 @pytest.fixture(scope="module")
