@@ -146,12 +146,7 @@ def time_long_walk(steps: int, speed: float = 0.21) -> dict:
             out["support_change"].add(ns)
         last[0] = row.phase
 
-    gc_guard = _collector()
-    with gc_guard:
-        out["stop"] = _walk(engine, robot, None, _each_tick(on_tick, gc_guard))
-    out["ticks"] = len(out["tick"])
-    robot.close()
-    return out
+    return _timed(engine, robot, on_tick, out)
 
 
 def random_schedule(duration_s: float, seed: int = 0) -> list[tuple[float, tuple]]:
@@ -192,6 +187,12 @@ def time_command_schedule(duration_s: float, seed: int = 0) -> dict:
             else:
                 engine.stop()
 
+    return _timed(engine, robot, on_tick, out)
+
+
+def _timed(engine, robot, on_tick, out: dict) -> dict:
+    """Walk to the end with ``on_tick`` after each tick and the collector's slack-time work
+    between ticks, as ``zmpwalk walk`` runs; ``out`` with the reason it stopped and the ticks."""
     gc_guard = _collector()
     with gc_guard:
         out["stop"] = _walk(engine, robot, None, _each_tick(on_tick, gc_guard))

@@ -36,7 +36,7 @@ from zmpwalk.campaign.pushes import check_push_keys, check_push_value, resolve_p
 from zmpwalk.campaign.values import AxisValues, SpecError, parse_axis
 from zmpwalk.config import Config, ConfigError, config_from_mapping, config_to_mapping, load_config
 
-__all__ = ["SpecError", "RunSpec", "SweepSpec", "load_spec", "parse_spec", "run_key"]
+__all__ = ["SpecError", "RunSpec", "SweepSpec", "load_spec", "parse_spec", "read_spec_file", "run_key"]
 
 TOP_KEYS = ("config", "axes", "pushes", "sampling")
 SAMPLING_KEYS = ("mode", "samples", "seed")
@@ -225,14 +225,17 @@ def parse_spec(data: dict, base: Config | None = None, path: Path | None = None)
     return spec
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and check a spec file (its ``config`` is relative to the spec's folder)."""
+def read_spec_file(path: str | Path):
+    """A spec file's TOML table and the configuration its ``config`` names (relative to the
+    spec's folder; None without one); a :class:`SpecError` naming the file otherwise."""
     path = Path(path)
     try:
         with path.open("rb") as fh:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise SpecError(f"spec file not found: {path}") from None
+    except IsADirectoryError:
+        raise SpecError(f"{path}: is a folder, not a TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML ({exc})") from None
     base = None
@@ -246,6 +249,13 @@ def load_spec(path: str | Path) -> SweepSpec:
             text = str(exc)
             text = text if str(config_path) in text else f"{config_path}: {text}"
             raise SpecError(text) from None
+    return data, base
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and check a spec file (its ``config`` is relative to the spec's folder)."""
+    path = Path(path)
+    data, base = read_spec_file(path)
     try:
         return parse_spec(data, base, path)
     except SpecError as exc:

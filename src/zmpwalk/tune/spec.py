@@ -41,14 +41,13 @@ import hashlib
 import json
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from zmpwalk.campaign.spec import SweepSpec, parse_spec
+from zmpwalk.campaign.spec import SweepSpec, parse_spec, read_spec_file
 from zmpwalk.campaign.values import SpecError
-from zmpwalk.config import Config, ConfigError, config_from_mapping, config_to_mapping, load_config
+from zmpwalk.config import Config, ConfigError, config_from_mapping, config_to_mapping
 from zmpwalk.tune.objectives import DERIVED, METRICS, STATS
 
 __all__ = ["Param", "Objective", "Constraint", "TuneSpec", "load_tune_spec", "parse_tune_spec",
@@ -518,26 +517,7 @@ def parse_tune_spec(data: dict, base: Config | None = None, path: Path | None = 
 def load_tune_spec(path: str | Path) -> TuneSpec:
     """Read and check a tuning spec (its ``config`` is relative to the spec's folder)."""
     path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError(f"spec file not found: {path}") from None
-    except IsADirectoryError:
-        raise SpecError(f"{path}: is a folder, not a TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML ({exc})") from None
-    base = None
-    if "config" in data:
-        if not isinstance(data["config"], str):
-            raise SpecError(f"{path}: config must be a file name, got {data['config']!r}")
-        config_path = path.parent / data["config"]
-        try:
-            base = load_config(config_path)
-        except ConfigError as exc:
-            text = str(exc)
-            text = text if str(config_path) in text else f"{config_path}: {text}"
-            raise SpecError(text) from None
+    data, base = read_spec_file(path)
     try:
         return parse_tune_spec(data, base, path)
     except SpecError as exc:
