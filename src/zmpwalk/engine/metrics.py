@@ -405,9 +405,15 @@ def summarize_walk(
     # the upright rows: a slice when that is all of them (no copy of the long columns)
     rows = slice(None) if upright.all() else upright
 
-    def col(name: str) -> np.ndarray:
-        return np.asarray(log[name], dtype=float)
+    def col(name: str) -> np.ndarray:  # float32 columns stay float32: no copy of a long log
+        values = np.asarray(log[name])
+        return values if values.dtype.kind == "f" else values.astype(float)
 
+    feet_ref = COL.zmp_ref_feet_x in log
+    ref_names = (COL.zmp_ref_feet_x, COL.zmp_ref_feet_y) if feet_ref else (
+        COL.zmp_ref_x, COL.zmp_ref_y)  # fmt: skip
+    # first, before the arrays below exist: a long log's peaks do not add up
+    period = period_tracking(log, ref_names, ts, upright)
     landing = np.asarray(ss_end, dtype=float) * ts
     n_done = steps_completed(landing, end_time) if n else 0
     com = np.column_stack([col(COL.com_true_x), col(COL.com_true_y)])
@@ -420,15 +426,13 @@ def summarize_walk(
         col(COL.t), np.column_stack([col(COL.zmp_ref_x), col(COL.zmp_ref_y)]), t_truth
     )
     tracking_world = zmp_tracking(ref_world[rows], true[rows])
-    if COL.zmp_ref_feet_x in log:
+    if feet_ref:
         ref = reference_at(
             col(COL.t), np.column_stack([col(COL.zmp_ref_feet_x), col(COL.zmp_ref_feet_y)]), t_truth
         )
         tracking = zmp_tracking(ref[rows], true[rows])
-        ref_names = (COL.zmp_ref_feet_x, COL.zmp_ref_feet_y)
     else:
         tracking, ref = tracking_world, ref_world
-        ref_names = (COL.zmp_ref_x, COL.zmp_ref_y)
     outside = col(COL.zmp_outside)[rows]
     outside = outside[np.isfinite(outside)]
     jerk = np.column_stack([col(COL.jerk_x), col(COL.jerk_y)])[rows]
@@ -454,7 +458,7 @@ def summarize_walk(
         "zmp_max_error_m": tracking["max"],
         "zmp_max_error_stop_m": _stop_error(t_truth, ref, true, upright, landing),
         "zmp_rmse_world_m": _xy(tracking_world["rmse"]),
-        **period_tracking(log, ref_names, ts, upright),
+        **period,
         "zmp_contact_ticks": tracking["n"],
         "zmp_outside_support_fraction": float(np.mean(outside)) if len(outside) else None,
         "max_abs_jerk": _xy(max_jerk),
